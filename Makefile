@@ -1,0 +1,36 @@
+# Two commands set everything up on a fresh machine: `make demo` and `make test`.
+# Both create .venv from the pinned requirements.txt on first use.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+# DDS traffic stays on loopback, always; logs stay in the tree.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_LOG_DIR := $(CURDIR)/log/ros
+export RCUTILS_COLORIZED_OUTPUT := 0
+export FASTRTPS_DEFAULT_PROFILES_FILE := $(CURDIR)/config/fastdds_loopback.xml
+
+.PHONY: venv demo test lint bench clean
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+demo: venv
+	$(PY) -m vib_smoother_ros.cli.main design three-piece --cable-length 8 --rate 100
+	$(PY) -m vib_smoother_ros.cli.main sensitivity three-piece --cable-length 8 --plot out/sensitivity.png
+
+test: venv lint
+	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 test
+
+lint: venv
+	$(VENV)/bin/ruff check vib_smoother_ros test setup.py
+
+bench: venv
+	$(PY) -m bench.run
+
+clean:
+	rm -rf build install log out .pytest_cache .ruff_cache .hypothesis

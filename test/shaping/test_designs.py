@@ -1,0 +1,232 @@
+"""Every shaper and smoother against the numbers Huang (2023) states, and closed forms."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from vib_smoother_ros.shaping import designs as d
+from vib_smoother_ros.shaping.analysis import damping_curve, insensitivity_band
+from vib_smoother_ros.shaping.kernels import ShaperDesignError, convolve, residual_vibration
+
+ALL = [t.value for t in d.ShaperType if t is not d.ShaperType.NONE]
+ZERO_AT_DESIGN = ['zv', 'zvd', 'two-hump-ei', 'one-piece', 'two-piece', 'four-piece']
+VTOL_AT_DESIGN = ['ei', 'three-piece']
+DAMPINGS = [0.0, 0.05, 0.1, 0.2]
+
+
+def v_at(kernel, ratio, damping=None):
+    z = kernel.damping_ratio if damping is None else damping
+    return float(residual_vibration(kernel, frequency_hz=ratio * kernel.frequency_hz,
+                                    damping_ratio=z))
+
+
+# Book, section 2.5: 5 % insensitivity bands, checked to one unit of the printed last digit.
+@pytest.mark.parametrize(('name', 'derivatives', 'lo', 'hi', 'unit'), [
+    ('one-piece', 1, 0.953, 1.052, 1e-3),
+    ('two-piece', 1, 0.81, None, 1e-2),
+    ('two-piece', 2, 0.70, None, 1e-2),
+    ('two-piece', 3, 0.63, None, 1e-2),
+    ('three-piece', 1, 0.747, None, 1e-3),
+])
+def test_book_insensitivity_bands(name, derivatives, lo, hi, unit):
+    """The bands of Figs. 2.4-2.9 reproduce within the book's printed precision."""
+    k = d.design(name, frequency_hz=0.7, derivatives=derivatives)
+    band = insensitivity_band(k)
+    assert abs(band.lo - lo) <= unit
+    if hi is None:
+        assert band.hi is None
+    else:
+        assert abs(band.hi - hi) <= unit
+
+
+def test_s3d_lower_edge_is_0_6233():
+    """The book's 0.63 for s3D is 0.6233 (theory.md 4.5.2): pin the exact value."""
+    band = insensitivity_band(d.two_piece(frequency_hz=1.0, derivatives=3))
+    assert_allclose(band.lo, 0.6233, atol=5e-5)
+
+
+def test_three_piece_multipliers_match_book_reciprocal_reading():
+    """Book r = 0.7545, p = 1.2277 are 1/P and 1/R of the solved zero multipliers (erratum)."""
+    p_mult, r_mult = d.three_piece_multipliers(0.05, 0.0)
+    assert_allclose(1.0 / p_mult, 0.7545, atol=5e-5)
+    assert_allclose(1.0 / r_mult, 1.2277, atol=5e-5)
+    k = d.three_piece(frequency_hz=1.0)
+    assert_allclose(k.duration_s, 1.9822, atol=5e-5)
+
+
+def test_three_piece_literal_reading_fails_the_books_numbers():
+    """Negative check: boxes T1/p, T1/r with the printed p, r give 4.41 % at design, not 5 %."""
+    from vib_smoother_ros.shaping.kernels import Box, Kernel
+    literal = Kernel('literal', (Box(1 / 1.2277), Box(1 / 0.7545)), 1.0)
+    assert_allclose(v_at(literal, 1.0), 0.0441, atol=5e-4)
+
+
+@pytest.mark.parametrize(('z', 'p', 'r'), [(0.02, 1.3651, 0.8075), (0.05, 1.4399, 0.7972),
+                                           (0.1, 1.6259, 0.7810)])
+def test_three_piece_damped_solutions(z, p, r):
+    """Damped three-piece designs (theory.md 4.5.4) reproduce to the digest's precision."""
+    assert_allclose(d.three_piece_multipliers(0.05, z), (p, r), atol=5e-5)
+
+
+@pytest.mark.parametrize(('vtol', 'p', 'r'), [(0.005, 1.07666, 0.93368), (0.01, 1.11294, 0.90842),
+                                              (0.02, 1.17101, 0.87465), (0.1, 1.64321, 0.75923)])
+def test_three_piece_vtol_sweep(vtol, p, r):
+    """Undamped three-piece multipliers over Vtol (theory.md 6.1 table)."""
+    assert_allclose(d.three_piece_multipliers(vtol, 0.0), (p, r), atol=5e-5)
+
+
+@pytest.mark.parametrize('name', ZERO_AT_DESIGN)
+@pytest.mark.parametrize('z', DAMPINGS)
+def test_zero_vibration_at_design(name, z):
+    """V = 0 at the design point (continuous, < 1e-9) for the zero-vibration designs, any damping."""
+    assert v_at(d.design(name, frequency_hz=1.3, damping_ratio=z), 1.0) < 1e-9
+
+
+@pytest.mark.parametrize('name', VTOL_AT_DESIGN)
+@pytest.mark.parametrize('z', [0.0, 0.05, 0.1])
+def test_vtol_at_design(name, z):
+    """EI and three-piece touch exactly Vtol at the design point, with zero slope."""
+    k = d.design(name, frequency_hz=0.9, damping_ratio=z, v_tol=0.05)
+    assert_allclose(v_at(k, 1.0), 0.05, atol=1e-9)
+    h = 1e-5
+    assert abs(v_at(k, 1 + h) - v_at(k, 1 - h)) / (2 * h) < 1e-4
+
+
+@pytest.mark.parametrize(('name', 'periods'), [
+    ('zv', 0.5), ('zvd', 1.0), ('ei', 1.0), ('one-piece', 1.0), ('two-piece', 2.0),
+    ('four-piece', 2.0), ('two-hump-ei', 1.5), ('three-hump-ei', 2.0)])
+@pytest.mark.parametrize('z', DAMPINGS)
+def test_durations_in_damped_periods(name, periods, z):
+    """Durations T1/2, T1, 2T1, ... with T1 the damped period (book 2.41-2.89)."""
+    k = d.design(name, frequency_hz=2.0, damping_ratio=z)
+    t1 = d.damped_period_s(frequency_hz=2.0, damping_ratio=z)
+    assert_allclose(k.duration_s, periods * t1, rtol=1e-12)
+
+
+@pytest.mark.parametrize('n', [1, 2, 3, 4])
+def test_derivative_family_duration(n):
+    """s_nD lasts (n+1) T1 (book Eq. 2.78)."""
+    assert_allclose(d.two_piece(frequency_hz=1.0, derivatives=n).duration_s, n + 1.0)
+
+
+@pytest.mark.parametrize('name', ALL)
+@pytest.mark.parametrize('z', DAMPINGS[:3])
+def test_unity_gain(name, z):
+    """H(0) = 1: every design reaches the commanded set-point (book Eqs. 2.40, 2.63)."""
+    k = d.design(name, frequency_hz=0.4, damping_ratio=z)
+    assert_allclose(abs(k.transfer(np.array([1e-12j]))[0]), 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize('z', [0.05, 0.1, 0.2])
+def test_damped_closed_forms(z):
+    """Damped identities: ZV amplitudes [1, K]/(1+K); s1 weight u1 = zeta w/(1-M1); s2 = s1*s1."""
+    f = 0.8
+    w = 2 * np.pi * f
+    k_const = np.exp(-z * np.pi / np.sqrt(1 - z * z))
+    zv = d.zv(frequency_hz=f, damping_ratio=z)
+    assert_allclose(zv.factors[0].amplitudes, [1 / (1 + k_const), k_const / (1 + k_const)])
+    m1 = np.exp(-2 * np.pi * z / np.sqrt(1 - z * z))
+    u1 = z * w / (1 - m1)
+    s = np.array([0.3j, 1.7 + 0.2j, -0.1 + 2j])
+    one = d.one_piece(frequency_hz=f, damping_ratio=z)
+    t1 = d.damped_period_s(frequency_hz=f, damping_ratio=z)
+    closed = z * w * (1 - m1 * np.exp(-t1 * s)) / ((1 - m1) * (s + z * w))  # Eq. (2.66)
+    assert_allclose(one.transfer(s), closed, rtol=1e-12)
+    assert_allclose(u1 * (1 - m1) / (z * w), 1.0)
+    two = d.two_piece(frequency_hz=f, damping_ratio=z)
+    assert_allclose(two.transfer(s), closed**2, rtol=1e-12)  # Eq. (2.73)
+    zvd = d.zvd(frequency_hz=f, damping_ratio=z)
+    assert_allclose([a for _, a in zvd.impulses()],
+                    np.array([1, 2 * k_const, k_const**2]) / (1 + k_const) ** 2)
+
+
+def test_undamped_closed_form_curves():
+    """V_ZV = |cos(pi r/2)|, V_ZVD = cos^2, V_1 = |sinc r|, V_2 = sinc^2 r (theory.md 4.2, 4.4)."""
+    r = np.linspace(0.05, 3, 300)
+    cases = {'zv': np.abs(np.cos(np.pi * r / 2)), 'zvd': np.cos(np.pi * r / 2) ** 2,
+             'one-piece': np.abs(np.sinc(r)), 'two-piece': np.sinc(r) ** 2,
+             'four-piece': np.abs(np.sinc(r)) * np.sinc(r / 2) ** 2,
+             'ei': np.abs(1.05 / 2 * np.cos(np.pi * r) + 0.95 / 2)}
+    for name, expected in cases.items():
+        k = d.design(name, frequency_hz=1.0)
+        assert_allclose(residual_vibration(k, frequency_hz=r), expected, atol=1e-12)
+
+
+def test_mei_multipliers_and_band():
+    """MEI = ZV(p w) * ZV(q w) with p = 1.1429, q = 0.8584; 5 % band 0.798-1.205 (theory.md 4.2)."""
+    k = d.mei(frequency_hz=1.0)
+    assert_allclose((k.notes['p'], k.notes['q']), (1.1429, 0.8584), atol=5e-5)
+    band = insensitivity_band(k)
+    assert_allclose((band.lo, band.hi), (0.798, 1.205), atol=1e-3)
+    for mult in (k.notes['p'], k.notes['q']):
+        assert v_at(k, mult) < 1e-12
+
+
+def test_shaper_bands():
+    """ZV 0.968-1.032, ZVD 0.856-1.144, EI 0.800-1.200 (theory.md 4.2)."""
+    for name, lo, hi in (('zv', 0.968, 1.032), ('zvd', 0.856, 1.144), ('ei', 0.800, 1.200)):
+        band = insensitivity_band(d.design(name, frequency_hz=1.0))
+        assert_allclose((band.lo, band.hi), (lo, hi), atol=1e-3)
+
+
+@pytest.mark.parametrize('name', ['two-hump-ei', 'three-hump-ei'])
+def test_multi_hump_ei_humps_touch_vtol(name):
+    """Multi-hump EI: the humps around the design point rise exactly to Vtol (undamped)."""
+    k = d.design(name, frequency_hz=1.0, v_tol=0.05)
+    r = np.linspace(0.3, 1.7, 140001)
+    v = residual_vibration(k, frequency_hz=r)
+    peaks = np.flatnonzero((v[1:-1] > v[:-2]) & (v[1:-1] > v[2:])) + 1
+    assert len(peaks) == {'two-hump-ei': 2, 'three-hump-ei': 3}[name]
+    assert_allclose(v[peaks], 0.05, atol=1e-6)
+
+
+def test_four_piece_zero_and_zero_slope_at_twice_design():
+    """Four-piece: V = 0 at w_m, and V = 0 with zero slope at 2 w_m (book 2.90-2.93)."""
+    for z in (0.0, 0.05, 0.1, 0.2):
+        k = d.four_piece(frequency_hz=1.0, damping_ratio=z)
+        assert v_at(k, 1.0) < 1e-12
+        assert v_at(k, 2.0) < 1e-12
+        assert v_at(k, 2.0 + 1e-4) < 1e-7  # quadratic touch: a double zero
+
+
+def test_two_piece_damping_robustness():
+    """Designed for zeta_m = 0.1, s2/s2D/s3D stay below 0.99/0.099/0.0099 % over [0, 0.2]."""
+    z = np.linspace(0, 0.2, 201)
+    for n, peak in ((1, 0.0099), (2, 0.00099), (3, 0.000099)):
+        k = d.two_piece(frequency_hz=1.0, damping_ratio=0.1, derivatives=n)
+        assert_allclose(damping_curve(k, z).max(), peak, rtol=0.01)
+
+
+def test_duffing_smoother_zeroes_both_ends_of_the_amplitude_range():
+    """Duffing smoother: zero at w0 and at the backbone frequency w0(1 + 3/8 eps a^2)."""
+    k = d.duffing(frequency_hz=2.0, epsilon=0.5, amplitude=1.0)
+    f_nl = d.duffing_frequency_hz(frequency_hz=2.0, epsilon=0.5, amplitude=1.0)
+    assert_allclose(f_nl, 2.0 * 1.1875)
+    for f in (2.0, f_nl):
+        assert float(residual_vibration(k, frequency_hz=f)) < 1e-12
+    between = residual_vibration(k, frequency_hz=np.linspace(2.0, f_nl, 50))
+    assert between.max() < 0.01
+
+
+def test_two_mode_convolution_zeroes_both_modes():
+    """Hook + payload: convolving two designs zeroes both modes (theory.md 5.1)."""
+    k = convolve(d.zv(frequency_hz=0.46), d.zv(frequency_hz=1.39))
+    assert float(residual_vibration(k, frequency_hz=0.46)) < 1e-12
+    assert float(residual_vibration(k, frequency_hz=1.39)) < 1e-12
+    assert_allclose(k.duration_s, 0.5 / 0.46 + 0.5 / 1.39)
+
+
+@pytest.mark.parametrize(('kwargs', 'word'), [
+    ({'frequency_hz': -1.0}, 'frequency_hz'), ({'frequency_hz': float('nan')}, 'frequency_hz'),
+    ({'frequency_hz': 1.0, 'damping_ratio': 1.0}, 'damping_ratio'),
+    ({'frequency_hz': 1.0, 'v_tol': 1.5}, 'vtol'), ({'frequency_hz': 1.0, 'v_tol': 0.0}, 'vtol')])
+def test_bad_design_input_names_the_argument(kwargs, word):
+    """Invalid designs raise ShaperDesignError naming the argument."""
+    with pytest.raises(ShaperDesignError, match=word):
+        d.design('ei', **kwargs)
+
+
+def test_unknown_shaper_lists_valid_names():
+    """An unknown name lists the valid ones."""
+    with pytest.raises(ShaperDesignError, match='two-piece'):
+        d.design('zq', frequency_hz=1.0)

@@ -1,0 +1,1 @@
+"""The ``vib-smoother`` command line (no ROS): design, sensitivity, filter, simulate."""

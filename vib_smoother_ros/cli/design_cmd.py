@@ -1,0 +1,108 @@
+"""``vib-smoother design`` and ``vib-smoother sensitivity``."""
+
+from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vib_smoother_ros.cli.common import (
+    CliError,
+    add_design_arguments,
+    kernel_from_args,
+    positive_rate,
+)
+from vib_smoother_ros.shaping.analysis import insensitivity_band, sensitivity_curve
+from vib_smoother_ros.shaping.discretize import fir_taps, taps_delay_s
+
+if TYPE_CHECKING:
+    import argparse
+
+DEFAULT_COMPARE = 'zv,zvd,ei,one-piece,two-piece,three-piece'
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the two subcommands."""
+    p = sub.add_parser('design', help='design a shaper or smoother and print its taps')
+    add_design_arguments(p)
+    p.add_argument('--rate', type=float, default=100.0, metavar='HZ',
+                   help='tap rate [Hz] (default 100)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.set_defaults(func=run_design)
+
+    p = sub.add_parser('sensitivity', help='residual vibration over frequency, insensitivity band')
+    add_design_arguments(p)
+    p.add_argument('--level', type=float, default=0.05, help='band level (default 0.05)')
+    p.add_argument('--max-ratio', type=float, default=5.0,
+                   help='largest omega/omega_m examined (default 5)')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.add_argument('--plot', metavar='FILE.png', help='write sensitivity curves to a PNG')
+    p.add_argument('--compare', default=DEFAULT_COMPARE,
+                   help=f'shapers drawn beside it in the plot (default {DEFAULT_COMPARE})')
+    p.set_defaults(func=run_sensitivity)
+
+
+def run_design(args: argparse.Namespace) -> None:
+    """Print the design: impulses (for shapers), taps at the rate, duration and delay."""
+    kernel = kernel_from_args(args)
+    rate = positive_rate(args.rate)
+    taps = fir_taps(kernel, rate)
+    out = {
+        'shaper': kernel.name, 'frequency_hz': kernel.frequency_hz,
+        'damping': kernel.damping_ratio, 'vtol': args.vtol, 'duration_s': kernel.duration_s,
+        'delay_s': kernel.delay_s, 'taps_delay_s': taps_delay_s(taps, rate), 'rate_hz': rate,
+        'taps': taps.tolist(), **{k: v for k, v in kernel.notes.items() if k != 'v_tol'},
+    }
+    if kernel.is_impulsive:
+        out['impulses'] = [[t, a] for t, a in kernel.impulses()]
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f'{kernel.name} at {kernel.frequency_hz:.6g} Hz, damping {kernel.damping_ratio:g}')
+    print(f'  duration {kernel.duration_s:.6g} s, mean delay {kernel.delay_s:.6g} s')
+    for k, v in kernel.notes.items():
+        print(f'  {k} = {v:.6g}')
+    if kernel.is_impulsive:
+        print('  impulses:   time [s]    amplitude')
+        for t, a in kernel.impulses():
+            print(f'           {t:10.6f}   {a:10.6f}')
+    print(f'  {taps.size} taps at {rate:g} Hz (sum {taps.sum():.15f}); first ones:')
+    print('  ' + ' '.join(f'{x:.5f}' for x in taps[:10]) + (' ...' if taps.size > 10 else ''))
+
+
+def run_sensitivity(args: argparse.Namespace) -> None:
+    """Print the band and the curve; optionally plot several shapers together."""
+    if not 0.0 < args.level < 1.0:
+        raise CliError(f'--level must be in (0, 1), got {args.level}')
+    if not 1.0 < args.max_ratio <= 50.0:
+        raise CliError(f'--max-ratio must be in (1, 50], got {args.max_ratio}')
+    kernel = kernel_from_args(args)
+    try:
+        band = insensitivity_band(kernel, level=args.level, max_ratio=args.max_ratio)
+    except ValueError as err:
+        raise CliError(str(err)) from None
+    ratios = np.linspace(0.0, args.max_ratio, 501)[1:]
+    curve = sensitivity_curve(kernel, ratios)
+    if args.plot:
+        from vib_smoother_ros.plots import plot_sensitivity
+
+        names = [args.shaper] + [s for s in args.compare.split(',') if s and s != args.shaper]
+        plot_sensitivity([kernel_from_args(args, n) for n in names], args.plot,
+                         level=args.level, max_ratio=args.max_ratio)
+    if args.json:
+        print(json.dumps({'shaper': kernel.name, 'frequency_hz': kernel.frequency_hz,
+                          'damping': kernel.damping_ratio, 'level': args.level,
+                          'band': [band.lo, band.hi], 'duration_s': kernel.duration_s,
+                          'ratio': ratios.tolist(), 'residual': curve.tolist()}))
+        return
+    hi = 'inf' if band.hi is None else f'{band.hi:.4f}'
+    print(f'{kernel.name}: V <= {args.level:g} for omega/omega_m in [{band.lo:.4f}, {hi}]'
+          f' (checked up to {args.max_ratio:g}); duration {kernel.duration_s:.4g} s')
+    print('  omega/omega_m   V [%]')
+    for r in (0.5, 0.75, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0):
+        if r <= args.max_ratio:
+            v = float(sensitivity_curve(kernel, np.array([r]))[0])
+            print(f'  {r:12.3f}   {100 * v:7.3f}')
+    if args.plot:
+        print(f'  plot written to {args.plot}')

@@ -1,0 +1,44 @@
+"""Figures a person would rather look at than read (matplotlib, Agg backend, no display)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import matplotlib as mpl
+
+mpl.use('Agg')
+import matplotlib.pyplot as plt
+import numpy as np
+
+from vib_smoother_ros.shaping.analysis import damping_curve, sensitivity_curve
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.shaping.kernels import Kernel
+
+
+def plot_sensitivity(kernels: list[Kernel], path: str, *, level: float = 0.05,
+                     max_ratio: float = 3.0) -> None:
+    """Residual vibration against omega/omega_m and against damping, as in Huang Figs. 2.4-2.9."""
+    r = np.linspace(0.0, max_ratio, 1201)[1:]
+    z = np.linspace(0.0, 0.3, 301)
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(12, 4.5), width_ratios=(2, 1))
+    for i, k in enumerate(kernels):
+        lw = 2.4 if i == 0 else 1.2
+        label = f'{k.name} ({k.duration_s * k.frequency_hz:.3g} T)'
+        ax.plot(r, 100 * sensitivity_curve(k, r), lw=lw, label=label)
+        az.plot(z, 100 * damping_curve(k, z), lw=lw, label=k.name)
+    for a in (ax, az):
+        a.axhline(100 * level, color='k', ls='--', lw=0.8)
+        a.grid(alpha=0.3)
+        a.set_ylabel('residual vibration V [%]')
+    ax.set_ylim(0, 100)
+    ax.set_xlabel(r'normalised frequency $\omega/\omega_m$')
+    ax.set_title(f'Sensitivity to frequency (dashed: {100 * level:g} % level)')
+    ax.legend(fontsize=8)
+    az.set_xlabel(r'actual damping ratio $\zeta$ (design $\zeta_m$ = '
+                  f'{kernels[0].damping_ratio:g})')
+    az.set_ylim(0, 30)
+    az.set_title('Sensitivity to damping at the design frequency')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
