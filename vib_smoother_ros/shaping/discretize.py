@@ -69,6 +69,19 @@ def _box_bins(length: float) -> FloatArray:
     return out[out > 0.0] if out[-1] == 0.0 else out
 
 
+def undamped_box_params(box: Box, rate_hz: float) -> tuple[int, float, float] | None:
+    """``(n, edge, interior)`` taps of an undamped box of at least two samples, in O(1); else None.
+
+    The streaming engine calls this on every retune, so it never builds the tap array.
+    """
+    length = box.duration_s * rate_hz
+    if box.decay_per_s != 0.0 or length < 2.0:
+        return None
+    n, w = _box_edge_weight(length)
+    total = 2.0 * w + (n - 1)
+    return n, w / total, 1.0 / total
+
+
 def discretize_box(box: Box, rate_hz: float) -> DiscreteFactor:
     """Taps of a weighted box, exact zero at its sampled pole (module docstring)."""
     length = box.duration_s * rate_hz
@@ -81,9 +94,7 @@ def discretize_box(box: Box, rate_hz: float) -> DiscreteFactor:
     g = np.ones(n + 1)
     g[0] = g[-1] = w
     taps = g * r ** np.arange(n + 1)
-    total = taps.sum()
-    uniform = (n, w / total, 1.0 / total) if r == 1.0 else None
-    return DiscreteFactor(taps / total, uniform)
+    return DiscreteFactor(taps / taps.sum(), undamped_box_params(box, rate_hz))
 
 
 def discretize_impulses(imp: Impulses, rate_hz: float) -> DiscreteFactor:
@@ -151,4 +162,4 @@ def taps_delay_s(taps: FloatArray, rate_hz: float) -> float:
 
 
 __all__ = ['DiscreteFactor', 'ShaperDesignError', 'discretize_factor', 'fir_taps',
-           'normalise_exactly', 'taps_delay_s']
+           'normalise_exactly', 'taps_delay_s', 'undamped_box_params']

@@ -1,0 +1,331 @@
+"""The command smoother: one ROS-free object that the node and offline replay both run.
+
+Fed timestamped operator commands (Twist layout: linear x y z, angular x y z) and cable lengths,
+it produces at every tick the command for the drive.  Time is integer nanoseconds at every
+boundary; the object reads no clock and never logs (it counts, and reports in :meth:`status`).
+
+Per tick, per axis: zero-order hold of the latest command stamped at or before ``now`` ->
+deadband -> speed clamp -> acceleration slew (``max_acceleration * dt`` per tick) -> scatter through
+the kernel in force (:mod:`.streaming`).  A unity-gain non-negative kernel then keeps the output
+inside the speed and acceleration limits; :meth:`tick` checks the speed limit after shaping anyway.
+
+* **Timeout**: no command for ``command_timeout_s`` -> the held command becomes zero and goes
+  *through* the shaper (a shaped stop, never a velocity step).
+* **E-stop**: the output is zero at once, all history is flushed, and the latch holds until a
+  release followed by a command of all zeros; commands meanwhile are ignored and counted.
+* **Retune**: lengths, shaper, damping or mode may change at any tick; later increments use the new
+  kernel, earlier ones finish with theirs, so the output never steps and reaches the input exactly.
+  The kernel's mean delay changes with the retune, so the travelled distance shifts by about
+  (change of delay) x (velocity at the change); :attr:`AxisStatus.distance_shift` measures it as
+  :math:`\\int (y - u)\\,dt + \\text{delay}\\cdot u` (zero for a fixed kernel in steady motion).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Final
+
+import numpy as np
+
+from vib_smoother_ros.params import AXES
+from vib_smoother_ros.shaping.streaming import Pipeline
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.shaping.config import SmootherConfig
+    from vib_smoother_ros.shaping.kernels import FloatArray, Kernel
+
+_NS = 1_000_000_000
+OUTPUT_SLEW_MARGIN: Final = 1.1  # output change per tick at most this times the acceleration limit
+
+
+@dataclass(frozen=True, slots=True)
+class AxisStatus:
+    """What one axis is doing (units: seconds, Hz, metres or radians per second)."""
+
+    axis: str
+    mode: str  # 'shaping', 'bypass' (configured) or 'pass-through' (axis not shaped)
+    shaper: str
+    frequency_hz: float
+    damping_ratio: float
+    delay_s: float  # mean delay the kernel in force adds
+    duration_s: float  # time to settle after the input holds still
+    length_m: float  # length the design uses (after guarding and slewing)
+    length_age_s: float  # age of the last accepted length measurement (inf: none yet)
+    fallback: bool  # stale length: robust design in force
+    limiting: bool  # the operator command was clamped or slewed this tick
+    distance_shift: float  # travel shift caused by retunes [m or rad]
+
+
+@dataclass(frozen=True, slots=True)
+class EngineStatus:
+    """Status of the whole engine at one tick."""
+
+    axes: tuple[AxisStatus, ...]
+    timed_out: bool
+    latched: bool
+    release_pending: bool
+    idle: bool
+    refused_commands: int  # non-finite or wrong shape
+    refused_stamps: int  # timestamps going backwards
+    refused_lengths: int  # non-finite, non-positive or out of range
+    ignored_while_latched: int
+    output_clamped: int  # ticks where the post-shaping speed check had to act (expect 0)
+    output_slewed: int  # ticks where overlapping kernels were held to 1.1 x the accel limit
+
+
+class _Axis:
+    __slots__ = ('delay', 'dt_integral', 'kernel', 'pending', 'pipelines', 'u', 'y')
+
+    def __init__(self) -> None:
+        self.u = 0.0  # held command after limits [unit/s]
+        self.y = 0.0  # output
+        self.pending = 0.0  # shaped change held back by the output slew guard
+        self.pipelines: list[Pipeline] = []
+        self.kernel: Kernel | None = None
+        self.delay = 0.0  # [s]
+        self.dt_integral = 0.0  # integral of (y - u) dt
+
+
+class CommandSmoother:
+    """Causal, per-axis command smoother with live bumpless retune (module docstring).
+
+    Parameters
+    ----------
+    config : SmootherConfig
+        Validated configuration (:meth:`SmootherConfig.from_mapping`).
+    """
+
+    def __init__(self, config: SmootherConfig) -> None:
+        self._axes = [_Axis() for _ in AXES]
+        self._pending: deque[tuple[int, FloatArray]] = deque()
+        self._command = np.zeros(6)
+        self._last_cmd_ns: int | None = None
+        self._tick = 0
+        self._latched = False
+        self._release_pending = False
+        self._timed_out = True
+        self._limiting = [False] * 6
+        self._counts = {'refused_commands': 0, 'refused_stamps': 0, 'refused_lengths': 0,
+                        'ignored_while_latched': 0, 'output_clamped': 0, 'output_slewed': 0}
+        self._measured: list[float | None] = [None, None]
+        self._measured_ns: list[int | None] = [None, None]
+        self._now_ns = 0
+        self._kernel_cache: dict[tuple[object, ...], Kernel] = {}
+        self.config = config
+        self._lengths = [config.cable_length_m, config.second_length_m]
+        self.reconfigure(config)
+
+    # ----------------------------------------------------------------------------- inputs
+    def set_command(self, stamp_ns: int, command: FloatArray | list[float]) -> bool:
+        """Queue an operator command (6 components); False if refused (and counted)."""
+        cmd = np.asarray(command, dtype=np.float64)
+        if cmd.shape != (6,) or not np.all(np.isfinite(cmd)):
+            self._counts['refused_commands'] += 1
+            return False
+        last = self._pending[-1][0] if self._pending else self._last_cmd_ns
+        if last is not None and stamp_ns < last:
+            self._counts['refused_stamps'] += 1
+            return False
+        if self._latched:
+            if not (self._release_pending and not np.any(cmd)):
+                self._counts['ignored_while_latched'] += 1
+                return False
+            self._latched = self._release_pending = False
+        self._pending.append((int(stamp_ns), cmd.copy()))
+        return True
+
+    def set_length(self, stamp_ns: int, length_m: float, *, index: int = 0) -> bool:
+        """Accept a cable-length measurement [m] (``index`` 1: the double pendulum's rigging)."""
+        cfg = self.config
+        ok = math.isfinite(length_m) and length_m > 0.0 and (
+            index == 1 or cfg.min_length_m <= length_m <= cfg.max_length_m)
+        last = self._measured_ns[index]
+        if not ok or (last is not None and stamp_ns < last):
+            self._counts['refused_lengths'] += 1
+            return False
+        self._measured[index] = float(length_m)
+        self._measured_ns[index] = int(stamp_ns)
+        return True
+
+    def set_estop(self, engaged: bool) -> None:
+        """E-stop input: True zeroes the output at once and latches; False arms the release.
+
+        The latch opens on the next command whose components are all zero.
+        """
+        if engaged:
+            self._latched = True
+            self._release_pending = False
+            self._pending.clear()
+            self._command[:] = 0.0
+            for ax in self._axes:
+                ax.pipelines.clear()
+                ax.u = ax.y = ax.dt_integral = ax.pending = 0.0
+        elif self._latched:
+            self._release_pending = True
+
+    def reconfigure(self, config: SmootherConfig) -> None:
+        """Apply a new configuration, bumplessly; takes effect at the next tick."""
+        if config.rate_hz != self.config.rate_hz:
+            msg = 'rate_hz cannot change at run time'
+            raise ValueError(msg)
+        self.config = config
+        self._kernel_cache.clear()
+        self._ring = self._longest_support(config)
+
+    # ----------------------------------------------------------------------------- the tick
+    def tick(self, now_ns: int) -> FloatArray:
+        """Advance one tick to ``now_ns`` and return the 6-vector for the drive."""
+        cfg = self.config
+        dt = 1.0 / cfg.rate_hz
+        self._now_ns = now_ns
+        while self._pending and self._pending[0][0] <= now_ns:
+            self._last_cmd_ns, self._command = self._pending.popleft()
+        self._timed_out = self._last_cmd_ns is None or (
+            now_ns - self._last_cmd_ns > cfg.command_timeout_s * _NS)
+        out = np.zeros(6)
+        if self._latched:
+            return out
+        self._slew_lengths(dt)
+        kernels = self._kernels()
+        t = self._tick
+        for i, ax in enumerate(self._axes):
+            target = 0.0 if self._timed_out else float(self._command[i])
+            if abs(target) <= cfg.deadband[i]:
+                target = 0.0
+            vmax, amax = cfg.max_velocity[i], cfg.max_acceleration[i] * dt
+            clamped = min(max(target, -vmax), vmax)
+            want = clamped - ax.u
+            step = min(max(want, -amax), amax)
+            self._limiting[i] = clamped != target or step != want
+            d = step
+            ax.u = clamped if step == want else ax.u + step  # exact once the slew has arrived
+            kernel = kernels.get(i)
+            if kernel is None:  # pass-through or bypass: limits only
+                ax.pipelines.clear()
+                ax.kernel = None
+                ax.delay = ax.pending = 0.0
+                ax.y += min(max(ax.u - ax.y, -amax), amax)
+            else:
+                d += self._retune(ax, kernel, d)
+                dy = 0.0
+                for p in ax.pipelines:
+                    dy += p.step(t, d if p is ax.pipelines[-1] else 0.0)
+                # Kernels in flight that differ (a retune that shortens the kernel while the
+                # input changes, a shaper switch) can momentarily add up to more than one:
+                # increments spread by a kernel shrinking at rho ticks per tick pile up by
+                # 1/(1 - rho).  Hold the output to 1.1 x the limit and deliver the rest later.
+                lim = OUTPUT_SLEW_MARGIN * amax
+                ax.pending += dy
+                move = min(max(ax.pending, -lim), lim)
+                if move != ax.pending:
+                    self._counts['output_slewed'] += 1
+                ax.y += move
+                ax.pending -= move
+                if len(ax.pipelines) > 1:  # retired kernels leave once they have drained
+                    ax.pipelines[:-1] = [p for p in ax.pipelines[:-1] if not p.idle(t)]
+                if (d == 0.0 and ax.pipelines[-1].idle(t) and len(ax.pipelines) == 1
+                        and abs(ax.u - ax.y) <= lim):
+                    ax.y = ax.u  # drained: the output equals the held input exactly
+                    ax.pending = 0.0
+                    for p in ax.pipelines:
+                        p.settle()
+                    del ax.pipelines[:-1]
+            if abs(ax.y) > vmax:  # cannot happen with non-negative unity-gain kernels; guard
+                self._counts['output_clamped'] += 1
+                ax.y = math.copysign(vmax, ax.y)
+            ax.dt_integral += (ax.y - ax.u) * dt
+            out[i] = ax.y
+        self._tick += 1
+        return out
+
+    def _retune(self, ax: _Axis, kernel: Kernel, d: float) -> float:
+        """Make ``kernel`` the one in force; returns an extra increment to push (mode switch).
+
+        ``d`` is this tick's input increment, already added to ``ax.u``.
+        """
+        extra = 0.0
+        if not ax.pipelines:  # from bypass / pass-through / start: carry the remaining gap
+            ax.pipelines.append(Pipeline(kernel, self.config.rate_hz, self._ring))
+            extra = (ax.u - d) - ax.y
+        elif kernel is not ax.kernel and not ax.pipelines[-1].try_retune(kernel):
+            ax.pipelines.append(Pipeline(kernel, self.config.rate_hz, self._ring))
+        ax.kernel = kernel
+        ax.delay = ax.pipelines[-1].delay_ticks / self.config.rate_hz
+        return extra
+
+    # ----------------------------------------------------------------------------- tuning
+    def _slew_lengths(self, dt: float) -> None:
+        """Move the design lengths toward the measurements, at most ``max_length_rate_mps``."""
+        step = self.config.max_length_rate_mps * dt
+        for k in (0, 1):
+            m = self._measured[k]
+            if m is not None:
+                cur = self._lengths[k]
+                self._lengths[k] = cur + min(max(m - cur, -step), step)
+
+    def _stale(self) -> bool:
+        timeout = self.config.length_timeout_s
+        last = self._measured_ns[0]
+        return timeout > 0.0 and last is not None and (
+            self._now_ns - last > timeout * _NS)
+
+    def _kernels(self) -> dict[int, Kernel]:
+        cfg = self.config
+        if cfg.mode == 'bypass':
+            return {}
+        robust = self._stale()
+        length = self._lengths[0]
+        second = self._lengths[1]
+        kernels: dict[int, Kernel] = {}
+        for axis, shaper in zip(cfg.shaped, cfg.axis_shapers, strict=True):
+            key = (shaper, length, second, robust)
+            k = self._kernel_cache.get(key)
+            if k is None:
+                if len(self._kernel_cache) > 64:
+                    self._kernel_cache.clear()
+                k = cfg.design(shaper, length, second, robust=robust)
+                self._kernel_cache[key] = k
+            kernels[axis] = k
+        if cfg.synchronize_axes and len(set(map(id, kernels.values()))) > 1:
+            longest = max(kernels.values(), key=lambda k: k.duration_s)
+            kernels = dict.fromkeys(kernels, longest)
+        return kernels
+
+    def _longest_support(self, cfg: SmootherConfig) -> int:
+        ticks = 0
+        for shaper in set(cfg.axis_shapers):
+            for robust in (False, True):
+                k = cfg.design(shaper, cfg.max_length_m, cfg.second_length_m, robust=robust)
+                ticks = max(ticks, *(math.ceil(f.duration_s * cfg.rate_hz) + 2
+                                     for f in k.factors))
+        return ticks
+
+    # ----------------------------------------------------------------------------- status
+    @property
+    def idle(self) -> bool:
+        """True when the output is exactly zero and nothing is pending."""
+        return all(ax.y == 0.0 and ax.u == 0.0 and all(p.idle(self._tick) for p in ax.pipelines)
+                   for ax in self._axes)
+
+    def status(self) -> EngineStatus:
+        """A snapshot of what every axis is doing, and the refusal counters."""
+        cfg = self.config
+        age = math.inf if self._measured_ns[0] is None else (
+            (self._now_ns - self._measured_ns[0]) / _NS)
+        robust = self._stale()
+        axes = []
+        for i, ax in enumerate(self._axes):
+            k = ax.kernel
+            shaped = i in cfg.shaped
+            mode = ('shaping' if cfg.mode == 'shaping' else 'bypass') if shaped else 'pass-through'
+            axes.append(AxisStatus(
+                axis=AXES[i], mode=mode, shaper=k.name if k else 'none',
+                frequency_hz=k.frequency_hz if k else 0.0,
+                damping_ratio=k.damping_ratio if k else 0.0, delay_s=ax.delay,
+                duration_s=k.duration_s if k else 0.0, length_m=self._lengths[0],
+                length_age_s=age, fallback=shaped and robust, limiting=self._limiting[i],
+                distance_shift=ax.dt_integral + ax.delay * ax.u))
+        return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
+                            release_pending=self._release_pending, idle=self.idle, **self._counts)

@@ -1,0 +1,200 @@
+r"""Scatter-form streaming of one axis through a kernel that may change at every tick.
+
+Each input increment :math:`\Delta u_k = u_k - u_{k-1}` is spread into the future with the kernel
+in force *when it arrived* (shared/docs/style.md section 4).  A kernel is run as a cascade of
+stages, one per factor; each stage is itself a scatter stage with unit gain, so
+
+* the output reaches the input's value exactly once every stage has drained (each stage passes on
+  exactly the increments it received), whatever retunes happened meanwhile;
+* a retune never steps the output: it only changes how *later* increments are spread;
+* with a fixed kernel the cascade is the FIR filter :func:`~.discretize.fir_taps` (an ``lfilter``
+  with those taps is the test oracle).
+
+Cost per tick and stage is O(1) for undamped boxes -- every smoother of a crane, whose kernels
+reach tens of thousands of taps -- because a box with taps ``[e, i, ..., i, e]`` is scattered as
+four rate events and a running sum (kept in double-double so the sum returns to zero exactly after
+each increment has passed).  Impulse shapers scatter their few taps directly.  Damped boxes scatter
+all their taps, O(taps) per changed input; damped designs are short (flexible links), so this is
+the one case whose cost grows with the kernel.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vib_smoother_ros.shaping.discretize import discretize_factor, undamped_box_params
+from vib_smoother_ros.shaping.kernels import Box
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.shaping.kernels import Factor, FloatArray, Kernel
+
+
+class _BoxStage:
+    """Undamped box ``[e, i, ..., i, e]`` over ``n + 1`` ticks as rate events and a running sum."""
+
+    __slots__ = ('e', 'ev', 'hi', 'i', 'lo', 'n', 'size', 'until')
+
+    def __init__(self, params: tuple[int, float, float], size: int) -> None:
+        self.n, self.e, self.i = params
+        self.size = size
+        self.ev = [0.0] * size
+        self.hi = 0.0
+        self.lo = 0.0
+        self.until = -1  # last tick with a pending event
+
+    @property
+    def support(self) -> int:
+        return self.n + 1
+
+    @property
+    def centroid_ticks(self) -> float:
+        return self.n / 2.0
+
+    def push(self, t: int, d: float) -> None:
+        a = d * self.e
+        b = d * self.i - a
+        ev, s = self.ev, self.size
+        ev[t % s] += a
+        ev[(t + 1) % s] += b
+        ev[(t + self.n) % s] -= b
+        ev[(t + self.n + 1) % s] -= a
+        self.until = max(self.until, t + self.n + 1)
+
+    def pop(self, t: int) -> float:
+        if t > self.until:  # every increment has passed: the rate is exactly zero
+            self.hi = self.lo = 0.0
+            return 0.0
+        k = t % self.size
+        x = self.ev[k]
+        if x != 0.0:
+            self.ev[k] = 0.0
+            s = self.hi + x  # TwoSum: hi + lo holds the rate to double-double precision
+            bp = s - self.hi
+            self.lo += (self.hi - (s - bp)) + (x - bp)
+            self.hi = s
+        return self.hi + self.lo
+
+    def reset_rate(self) -> None:
+        self.hi = self.lo = 0.0
+
+
+class _TapStage:
+    """Any other factor: its non-zero taps scattered into a ring of pending output increments."""
+
+    __slots__ = ('offsets', 'ring', 'size', 'weights')
+
+    def __init__(self, taps: FloatArray, size: int) -> None:
+        self.size = size
+        self.ring = np.zeros(size)
+        self.set_taps(taps)
+
+    def set_taps(self, taps: FloatArray) -> None:
+        nz = np.flatnonzero(taps)
+        self.offsets = nz
+        self.weights = taps[nz]
+
+    @property
+    def support(self) -> int:
+        return int(self.offsets[-1]) + 1
+
+    @property
+    def centroid_ticks(self) -> float:
+        return float(np.dot(self.offsets, self.weights) / self.weights.sum())
+
+    def push(self, t: int, d: float) -> None:
+        self.ring[(t + self.offsets) % self.size] += d * self.weights
+
+    def pop(self, t: int) -> float:
+        k = t % self.size
+        x = float(self.ring[k])
+        self.ring[k] = 0.0
+        return x
+
+    def reset_rate(self) -> None:
+        """Nothing to reset: a tap stage holds no running state besides its ring."""
+
+
+Stage = _BoxStage | _TapStage
+
+
+def _stage_spec(factor: Factor, rate_hz: float) -> tuple[int, float, float] | FloatArray:
+    params = undamped_box_params(factor, rate_hz) if isinstance(factor, Box) else None
+    return params if params is not None else discretize_factor(factor, rate_hz).taps
+
+
+def _spec_support(spec: tuple[int, float, float] | FloatArray) -> int:
+    return spec[0] + 1 if isinstance(spec, tuple) else len(spec)
+
+
+class Pipeline:
+    """One kernel structure (a cascade of stages) carrying increments to the output.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        The kernel in force for increments pushed from now on.
+    rate_hz : float
+        Tick rate [Hz].
+    min_ring : int
+        Ring length to allocate at least [ticks]: the support of the longest admissible kernel,
+        so that retunes within the configured length range never need a new pipeline.
+    """
+
+    __slots__ = ('busy_until', 'rate_hz', 'stages', 'structure', 'tails')
+
+    def __init__(self, kernel: Kernel, rate_hz: float, min_ring: int = 0) -> None:
+        self.rate_hz = rate_hz
+        specs = [_stage_spec(f, rate_hz) for f in kernel.factors]
+        self.structure = tuple(isinstance(s, tuple) for s in specs)
+        self.stages: list[Stage] = []
+        for spec in specs:
+            size = max(min_ring, _spec_support(spec)) + 2
+            self.stages.append(_BoxStage(spec, size) if isinstance(spec, tuple)
+                               else _TapStage(spec, size))
+        self.busy_until = -1
+        self.tails: list[int] = []
+        self._update_tails()
+
+    def _update_tails(self) -> None:
+        # ticks until an increment entering stage j has left the last stage
+        self.tails = [sum(s.support - 1 for s in self.stages[j:]) for j in range(len(self.stages))]
+
+    def try_retune(self, kernel: Kernel) -> bool:
+        """Use ``kernel`` for later increments if it fits this structure; False if it does not."""
+        specs = [_stage_spec(f, self.rate_hz) for f in kernel.factors]
+        if tuple(isinstance(s, tuple) for s in specs) != self.structure or any(
+                _spec_support(sp) + 2 > st.size for sp, st in zip(specs, self.stages, strict=True)):
+            return False
+        for spec, stage in zip(specs, self.stages, strict=True):
+            if isinstance(stage, _BoxStage):
+                stage.n, stage.e, stage.i = spec  # type: ignore[misc]
+            else:
+                stage.set_taps(spec)  # type: ignore[arg-type]
+        self._update_tails()
+        return True
+
+    @property
+    def delay_ticks(self) -> float:
+        """Mean delay of the kernel now in force [ticks] (stage centroids add)."""
+        return sum(s.centroid_ticks for s in self.stages)
+
+    def step(self, t: int, d: float) -> float:
+        """Push increment ``d`` at tick ``t`` and return the output increment of tick ``t``."""
+        for stage, tail in zip(self.stages, self.tails, strict=True):
+            if d != 0.0:
+                stage.push(t, d)
+                if t + tail > self.busy_until:
+                    self.busy_until = t + tail
+            d = stage.pop(t)
+        return d
+
+    def idle(self, t: int) -> bool:
+        """True once nothing pushed before tick ``t`` is still on its way."""
+        return t > self.busy_until
+
+    def settle(self) -> None:
+        """Clear the running sums once idle (their exact value is then zero)."""
+        for stage in self.stages:
+            stage.reset_rate()
