@@ -70,3 +70,67 @@ def test_bad_input_is_one_line_and_exit_2(args):
     assert proc.returncode == 2
     assert 'Traceback' not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def write_log(path, rows, header='t,linear.x,linear.z,cable_length'):
+    path.write_text(header + '\n' + '\n'.join(','.join(str(v) for v in r) for r in rows) + '\n')
+
+
+def test_filter_matches_the_engine_and_passes_the_hoist_through(tmp_path):
+    """filter smooths linear.x (two-piece at the logged length), passes linear.z, settles exactly."""
+    import numpy as np
+    from scipy.signal import lfilter
+
+    from vib_smoother_ros.shaping.designs import two_piece
+    from vib_smoother_ros.shaping.discretize import fir_taps
+    from vib_smoother_ros.shaping.tuning import pendulum_hz
+
+    rows = [(k * 0.05, 0.5 if 10 <= k < 60 else 0.0, 0.1 if k < 20 else 0.0, 3.0)
+            for k in range(80)]
+    src, dst = tmp_path / 'in.csv', tmp_path / 'out.csv'
+    write_log(src, rows)
+    run('filter', 'two-piece', '--cable-length', '3', '--rate', '100', '--input', str(src),
+        '--output', str(dst))
+    out = np.genfromtxt(dst, delimiter=',', names=True)
+    assert out.dtype.names == ('t', 'linearx', 'linearz')
+    assert_t = np.diff(out['t'])
+    assert np.allclose(assert_t, 0.01)
+    u = np.where((out['t'] >= 0.5) & (out['t'] < 3.0 - 1e-9), 0.5, 0.0)
+    taps = fir_taps(two_piece(frequency_hz=pendulum_hz(length_m=3.0)), 100.0)
+    assert np.allclose(out['linearx'], lfilter(taps, 1.0, u), atol=1e-9)
+    assert out['linearx'][-1] == 0.0
+    assert np.allclose(out['linearz'][:100], 0.1)
+    assert not (tmp_path / 'out.csv.partial').exists()
+
+
+def test_filter_retunes_from_the_cable_length_column(tmp_path):
+    """A changing cable_length column retunes: output differs from a fixed-length run."""
+    import numpy as np
+
+    rows = [(k * 0.1, 0.4 if k < 100 else 0.0, 0.0, 3.0 + 0.05 * k) for k in range(200)]
+    src = tmp_path / 'in.csv'
+    write_log(src, rows)
+    a, b = tmp_path / 'a.csv', tmp_path / 'b.csv'
+    run('filter', 'two-piece', '--cable-length', '3', '--input', str(src), '--output', str(a))
+    write_log(src, [(*r[:3], 3.0) for r in rows])
+    run('filter', 'two-piece', '--cable-length', '3', '--input', str(src), '--output', str(b))
+    ya = np.genfromtxt(a, delimiter=',', names=True)['linearx']
+    yb = np.genfromtxt(b, delimiter=',', names=True)['linearx']
+    assert ya.size > yb.size  # the longer rope takes longer to settle
+    assert ya[-1] == 0.0
+
+
+@pytest.mark.parametrize(('content', 'word'), [
+    ('x,y\n1,2\n', '"t"'), ('t,linear.q\n0,1\n', 'columns'), ('t,linear.x\n0,abc\n', 'number'),
+    ('t,linear.x\n1,0\n0,1\n', 'decrease'), ('t,linear.x\n', 'no data')])
+def test_filter_bad_logs_are_one_line_errors(tmp_path, content, word):
+    """Malformed logs: one line naming the file and the problem, exit 2, no output left."""
+    src = tmp_path / 'in.csv'
+    src.write_text(content)
+    proc = run('filter', 'zv', '--frequency', '1', '--input', str(src), '--output',
+               str(tmp_path / 'o.csv'), check=False)
+    assert proc.returncode == 2
+    assert word in proc.stderr
+    assert str(src) in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / 'o.csv').exists()

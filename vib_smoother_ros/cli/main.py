@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vib_smoother_ros.cli import design_cmd
+from vib_smoother_ros.cli import design_cmd, filter_cmd
 from vib_smoother_ros.cli.common import CliError
 
 
@@ -16,6 +16,7 @@ def build_parser() -> argparse.ArgumentParser:
         'systems (Huang 2023): design, analyse and run input shapers and command smoothers.')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     design_cmd.register(sub)
+    filter_cmd.register(sub)
     return parser
 
 
