@@ -134,3 +134,38 @@ def test_filter_bad_logs_are_one_line_errors(tmp_path, content, word):
     assert str(src) in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / 'o.csv').exists()
+
+
+def test_simulate_writes_state_and_plot(tmp_path):
+    """simulate: state CSV with time, positions, swing angles and cable length, and a PNG."""
+    import numpy as np
+
+    src = tmp_path / 'cmd.csv'
+    write_log(src, [(k * 0.05, 0.5 if k < 100 else 0.0, 0.0, 6.0) for k in range(300)])
+    out, png = tmp_path / 'state.csv', tmp_path / 'p.png'
+    params = tmp_path / 'p.yaml'
+    params.write_text('cable_length_m: 6.0\nplanar: true\n')
+    text = run('simulate', 'bridge_crane', '--params', str(params), '--set', 'damping_per_s=0.0',
+               '--input', str(src), '--output', str(out), '--plot', str(png)).stdout
+    assert 'peak swing' in text
+    data = np.genfromtxt(out, delimiter=',', names=True)
+    for col in ('t', 'trolley', 'swing_x', 'swing_x_rate', 'cable_length'):
+        assert col in data.dtype.names
+    assert np.allclose(data['cable_length'], 6.0)
+    assert 2.4 < data['trolley'][-1] < 2.5  # 5 s at 0.5 m/s, less the drive lag
+    assert png.read_bytes()[:4] == b'\x89PNG'
+
+
+@pytest.mark.parametrize(('extra', 'word'), [
+    (('gantry',), 'valid: bridge_crane'), (('bridge_crane', '--set', 'cable=3'), 'valid:'),
+    (('bridge_crane', '--set', 'cable_length_m=-3'), 'positive'),
+    (('bridge_crane', '--set', 'planar=maybe'), 'true or false')])
+def test_simulate_bad_names_list_the_valid_ones(tmp_path, extra, word):
+    """Unknown plant or parameter names: one line listing the valid ones, exit 2."""
+    src = tmp_path / 'cmd.csv'
+    write_log(src, [(0.0, 0.0, 0.0, 5.0), (0.1, 0.0, 0.0, 5.0)])
+    proc = run('simulate', *extra, '--input', str(src), '--output', str(tmp_path / 'o.csv'),
+               check=False)
+    assert proc.returncode == 2
+    assert word in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

@@ -42,3 +42,26 @@ def plot_sensitivity(kernels: list[Kernel], path: str, *, level: float = 0.05,
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_runs(runs: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]], path: str, *,
+              title: str, swing_unit: str = 'rad') -> None:
+    """Command (every active axis) and swing over time for one or more runs, stacked."""
+    fig, (ac, asw) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    axes_names = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'angular.z')
+    for label, t, cmd, swing in runs:
+        active = [i for i in range(6) if np.any(cmd[:, i] != 0.0)]
+        for i in active:
+            ac.step(t, cmd[:, i], where='post', label=f'{label}: {axes_names[i]}')
+        asw.plot(t, swing, label=label)
+    ac.set_ylabel('command to the drive')
+    ac.legend(fontsize=8)
+    ac.grid(alpha=0.3)
+    asw.set_ylabel(f'swing magnitude [{swing_unit}]')
+    asw.set_xlabel('time [s]')
+    asw.legend(fontsize=8)
+    asw.grid(alpha=0.3)
+    ac.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,240 @@
+"""Plant physics: integrator accuracy, natural frequencies, energy, nonlinear frequency shifts."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+from scipy.special import ellipk
+
+from vib_smoother_ros.plants.base import G, modes
+from vib_smoother_ros.plants.registry import make_plant
+from vib_smoother_ros.plants.simulate import simulate, step
+from vib_smoother_ros.shaping.tuning import double_pendulum_hz, pendulum_hz, slung_load_hz
+
+
+def free_run(plant, x0, seconds, rate=100.0):
+    return simulate(plant, np.zeros((int(seconds * rate), 6)), rate, x0)
+
+
+def frequency_from_crossings(t, y):
+    """Mean frequency [Hz] from upward zero crossings (linear interpolation)."""
+    s = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
+    tc = t[s] - y[s] * (t[s + 1] - t[s]) / (y[s + 1] - y[s])
+    return (len(tc) - 1) / (tc[-1] - tc[0])
+
+
+def tilted(plant, angle, axis=0, index=0):
+    """Initial state with the load(s) rotated by ``angle`` about the suspension point."""
+    x = plant.initial_state()
+    nd = len(plant.drive_labels)
+    s = plant._pivot(x)[0]
+    for k in range(plant.n):
+        p = x[nd + 3 * k: nd + 3 * k + 3] - s
+        r = np.hypot(p[axis], p[2])
+        x[nd + 3 * k + axis] = s[axis] + r * math.sin(angle)
+        x[nd + 3 * k + 2] = -r * math.cos(angle)
+    return x
+
+
+def test_rk4_matches_solve_ivp_over_60_s_of_motion():
+    """Default 5 ms RK4 vs solve_ivp (DOP853, rtol 1e-11): swing error < 1e-4 rad over 60 s."""
+    plant = make_plant('bridge_crane', {'cable_length_m': 6.0, 'planar': False})
+    rate = 10.0
+    t = np.arange(600) / rate
+    cmd = np.zeros((600, 6))
+    cmd[:, 0] = np.where(t < 20, 0.8, np.where(t < 35, -0.5, 0.0))
+    cmd[:, 1] = np.where((t > 10) & (t < 40), 0.6, 0.0)
+    cmd[:, 2] = np.where((t > 5) & (t < 12), 0.3, 0.0)
+    tr = simulate(plant, cmd, rate)
+    x = plant.initial_state()
+    err = 0.0
+    for k, c in enumerate(cmd):
+        sol = solve_ivp(lambda tt, xx, c=c: plant.rhs(tt, xx, c), (k / rate, (k + 1) / rate), x,
+                        method='DOP853', rtol=1e-11, atol=1e-12)
+        x = sol.y[:, -1]
+        ref = plant.swing_angles(x)
+        got = plant.swing_angles(tr.x[k + 1])
+        err = max(err, abs(ref[0] - got[0]), abs(ref[1] - got[1]))
+    assert err < 1e-4
+    assert tr.swing.max() > 0.05  # it really moved
+
+
+@pytest.mark.parametrize('length', [2.0, 10.0, 40.0])
+def test_small_angle_frequency_is_sqrt_g_over_l(length):
+    """Free swing at 0.01 rad: frequency sqrt(g/L) within 0.1 %, and modes() agrees."""
+    plant = make_plant('bridge_crane', {'cable_length_m': length})
+    tr = free_run(plant, tilted(plant, 0.01), 12 * 2 * math.pi * math.sqrt(length / G))
+    f = frequency_from_crossings(tr.t, np.array([plant.swing_angles(x)[0] for x in tr.x]))
+    assert_allclose(f, pendulum_hz(length_m=length), rtol=1e-3)
+    assert_allclose(modes(plant)[0][0], pendulum_hz(length_m=length), rtol=1e-6)
+
+
+def test_double_pendulum_modes_match_the_formula_and_a_free_swing():
+    """Book-style example l1 = 1, l2 = 0.3, R = 1: 2.8931 and 8.7550 rad/s (theory.md 5.1)."""
+    plant = make_plant('double_pendulum', {'cable_length_m': 1.0, 'rigging_length_m': 0.3,
+                                           'hook_mass_kg': 10.0, 'payload_mass_kg': 10.0})
+    f1, f2 = double_pendulum_hz(hook_length_m=1.0, rigging_length_m=0.3, mass_ratio=1.0)
+    assert_allclose(2 * math.pi * np.array([f1, f2]), [2.8931, 8.7550], atol=5e-5)
+    m = modes(plant)
+    assert_allclose([m[0][0], m[1][0]], [f1, f2], rtol=1e-6)
+    # excite the low mode with its shape
+    w2 = (2 * math.pi * f1) ** 2
+    x = plant.initial_state()
+    nd = 6
+    a1 = 0.005
+    # linear mode shape of (theta1, theta2): from the second EOM, theta2/theta1 = w2 l1/(g - w2 l2)
+    a2 = a1 * w2 * 1.0 / (G - w2 * 0.3)
+    x[nd + 0] = math.sin(a1)
+    x[nd + 2] = -math.cos(a1)
+    x[nd + 3] = x[nd + 0] + 0.3 * math.sin(a2)
+    x[nd + 5] = x[nd + 2] - 0.3 * math.cos(a2)
+    tr = free_run(plant, x, 20 / f1, rate=200.0)
+    f = frequency_from_crossings(tr.t, np.array([plant.swing_angles(s)[0] for s in tr.x]))
+    assert_allclose(f, f1, rtol=1e-3)
+
+
+def test_distributed_payload_modes_match_the_characteristic_equation():
+    """l1 = 1, d = 0.3, L = 0.6, R = 1: 2.8713 and 6.8331 rad/s (theory.md 5.1, 3.3)."""
+    plant = make_plant('distributed_payload', {
+        'cable_length_m': 1.0, 'hook_mass_kg': 10.0, 'payload_mass_kg': 10.0,
+        'beam_length_m': 0.6, 'rigging_length_m': math.hypot(0.3, 0.3)})
+    w = 2 * math.pi * np.array([f for f, _ in modes(plant)])
+    assert_allclose(w, [2.8713, 6.8331], atol=5e-5)
+    x = plant.initial_state()
+    x[2] = 0.01
+    tr = free_run(plant, x, 60.0, rate=200.0)
+    spectrum = np.abs(np.fft.rfft(tr.x[:, 2] - tr.x[:, 2].mean()))
+    freqs = np.fft.rfftfreq(tr.t.size, 1 / 200.0)
+    assert abs(2 * math.pi * freqs[np.argmax(spectrum)] - 2.8713) < 2 * math.pi / 60.0
+
+
+def test_slung_load_frequency_when_attitude_is_held():
+    """Attitude held level (slow velocity loop): sqrt(g (M+m)/(M l)) within 0.1 %."""
+    plant = make_plant('quadrotor_slung_load', {'velocity_time_constant_s': 1e6,
+                                                'vehicle_mass_kg': 1.0, 'load_mass_kg': 0.2,
+                                                'cable_length_m': 1.0, 'planar': True})
+    f = slung_load_hz(length_m=1.0, mass_ratio=0.2)
+    assert_allclose(2 * math.pi * f, 3.4310, atol=5e-5)  # theory.md 6.3 aerial example
+    x = plant.initial_state()
+    x[8] = math.sin(0.01)
+    x[10] = 10.0 - math.cos(0.01)
+    tr = free_run(plant, x, 15 / f, rate=200.0)
+    rel = tr.x[:, 8] - tr.x[:, 0]
+    assert_allclose(frequency_from_crossings(tr.t, rel), f, rtol=1e-3)
+    assert_allclose(modes(plant)[0][0], f, rtol=1e-3)
+
+
+def test_flexible_link_mode():
+    """Linear link: free vibration at the damped frequency of its mode."""
+    plant = make_plant('flexible_link', {'frequency_hz': 7.0, 'damping_ratio': 0.0})
+    x = plant.initial_state()
+    x[2] = 0.01
+    tr = free_run(plant, x, 5.0, rate=500.0)
+    assert_allclose(frequency_from_crossings(tr.t, tr.x[:, 2]), 7.0, rtol=1e-3)
+    assert_allclose(modes(plant)[0][0], 7.0, rtol=1e-6)
+
+
+@pytest.mark.parametrize(('name', 'params'), [
+    ('bridge_crane', {'cable_length_m': 5.0}),
+    ('double_pendulum', {'cable_length_m': 4.0, 'rigging_length_m': 1.0}),
+    ('tower_crane', {'cable_length_m': 8.0}),
+])
+def test_energy_conserved_without_damping_or_drive(name, params):
+    """Free 3-D swing for 60 s: relative energy drift below 1e-6."""
+    plant = make_plant(name, params)
+    x = tilted(plant, 0.25)
+    nd = len(plant.drive_labels)
+    x[nd + 3 * plant.n + 1] = 0.4  # a sideways velocity: a spherical, not planar, swing
+    e0 = plant.energy(x)
+    swing_energy = e0 - plant.energy(plant.initial_state())
+    xe = x
+    for k in range(6000):
+        xe = step(plant, k * 0.01, xe, np.zeros(6), 0.01)
+    assert abs(plant.energy(xe) - e0) / swing_energy < 1e-6
+
+
+def test_energy_conserved_distributed_payload_and_duffing_link():
+    """Rigid-body payload and Duffing link: relative energy drift below 1e-6 over 60 s."""
+    beam = make_plant('distributed_payload')
+    link = make_plant('flexible_link', {'model': 'duffing', 'epsilon': 0.5, 'damping_ratio': 0.0,
+                                        'frequency_hz': 2.0})
+    for plant, x0 in ((beam, np.array([0, 0, 0.2, -0.1, 0, 0.0])),
+                      (link, np.array([0, 0, 0.8, 0.0, 0, 0.0]))):
+        e0 = plant.energy(x0)
+        x = x0
+        for k in range(6000):
+            x = step(plant, k * 0.01, x, np.zeros(6), 0.01)
+        assert abs(plant.energy(x) - e0) / abs(e0 - plant.energy(plant.initial_state())) < 1e-6
+
+
+@pytest.mark.parametrize('theta0', [0.1, 0.3, 0.5])
+def test_nonlinear_pendulum_frequency_drops_with_amplitude(theta0):
+    """omega/omega0 = pi/(2K(sin^2(theta0/2))) exactly, ~ 1 - theta0^2/16 (theory.md 2.2)."""
+    plant = make_plant('bridge_crane', {'cable_length_m': 9.81, 'planar': True})
+    tr = free_run(plant, tilted(plant, theta0), 40 * 2 * math.pi, rate=50.0)
+    f = frequency_from_crossings(tr.t, np.array([plant.swing_angles(x)[0] for x in tr.x]))
+    ratio = f * 2 * math.pi  # omega0 = 1 rad/s
+    exact = math.pi / (2 * ellipk(math.sin(theta0 / 2) ** 2))
+    assert_allclose(ratio, exact, rtol=2e-5)
+    assert_allclose(ratio, 1 - theta0**2 / 16, atol=5e-4)
+
+
+@pytest.mark.parametrize(('eps', 'amp'), [(0.1, 0.5), (0.3, 0.4)])
+def test_duffing_link_frequency_rises_with_amplitude(eps, amp):
+    """Hardening link: omega = omega0 (1 + 3/8 eps a^2) to first order (theory.md 2.3-2.6)."""
+    plant = make_plant('flexible_link', {'model': 'duffing', 'epsilon': eps, 'damping_ratio': 0.0,
+                                         'frequency_hz': 1.0})
+    x = plant.initial_state()
+    x[2] = amp
+    tr = free_run(plant, x, 40.0, rate=200.0)
+    f = frequency_from_crossings(tr.t, tr.x[:, 2])
+    assert_allclose(f, 1 + 3 / 8 * eps * amp**2, rtol=3 * (eps * amp**2) ** 2 / 64 + 2e-4)
+    assert f > 1.0
+
+
+def test_tower_crane_slewing_swings_the_load_outward():
+    """Steady slewing: the load settles on the circle where tension, gravity, drag and the
+    centripetal force balance (centrifugal and drag couplings of the rotating jib frame)."""
+    omega, radius, length, c = 0.1, 20.0, 10.0, 0.3
+    plant = make_plant('tower_crane', {'cable_length_m': length, 'radius_m': radius,
+                                       'damping_per_s': c})
+    cmd = np.zeros((12000, 6))
+    cmd[:, 5] = omega
+    tr = simulate(plant, cmd, 100.0)
+    swing = np.array([plant.jib_swing(x) for x in tr.x[-3000:]]).mean(axis=0)
+    # inertial balance in the jib frame (x radial, y tangential): r_h = (|r_z|/g)(W^2 P - c W z x P)
+    s = np.array([radius, 0.0])
+    r_h = np.zeros(2)
+    for _ in range(200):
+        p = s + r_h
+        rz = math.sqrt(length**2 - r_h @ r_h)
+        r_h = rz / G * (omega**2 * p - c * omega * np.array([-p[1], p[0]]))
+    rz = math.sqrt(length**2 - r_h @ r_h)
+    assert_allclose(swing, [math.atan2(r_h[0], rz), math.atan2(r_h[1], rz)], atol=3e-4)
+    assert swing[0] > 0.015  # outward by about Omega^2 r / g
+
+
+def test_hoisting_up_pumps_the_swing():
+    """Shortening the cable while swinging raises the swing amplitude (Coriolis), ~ L^-3/4."""
+    plant = make_plant('bridge_crane', {'cable_length_m': 12.0, 'planar': True,
+                                        'drive_time_constant_s': 0.01})
+    x0 = tilted(plant, 0.02)
+    cmd = np.zeros((4000, 6))
+    cmd[:3000, 2] = 0.2  # hoist 6 m up over 30 s, slow against the swing period
+    tr = simulate(plant, cmd, 100.0, x0)
+    late = np.array([abs(plant.swing_angles(x)[0]) for x in tr.x[-1000:]]).max()
+    length_end = plant.outputs(tr.x[-1])['cable_length']
+    assert_allclose(length_end, 6.0, atol=0.05)
+    assert_allclose(late / 0.02, (12.0 / 6.0) ** 0.75, rtol=0.05)
+
+
+def test_unknown_plant_and_parameter_errors_list_the_valid_ones():
+    """Bad names give one clear error listing the valid names."""
+    with pytest.raises(ValueError, match='bridge_crane'):
+        make_plant('gantry')
+    with pytest.raises(ValueError, match='cable_length_m'):
+        make_plant('bridge_crane', {'cable_lenght_m': 3.0})
+    with pytest.raises(ValueError, match='positive'):
+        make_plant('bridge_crane', {'cable_length_m': -3.0})

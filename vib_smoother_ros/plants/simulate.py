@@ -1,0 +1,60 @@
+"""Fixed-step simulation of a plant under a zero-order-hold command sequence.
+
+The default step is 5 ms (``DEFAULT_STEP_S``), with classical RK4: against ``solve_ivp`` (DOP853,
+rtol 1e-11) over 60 s of motion on the bridge crane the swing-angle error stays below 1e-4 rad
+(``test/plants/test_physics.py`` checks it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vib_smoother_ros.plants.base import rk4_step
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.plants.base import Plant
+    from vib_smoother_ros.shaping.kernels import FloatArray
+
+DEFAULT_STEP_S = 0.005
+
+
+@dataclass(frozen=True, slots=True)
+class Trace:
+    """A simulated run: times [s], states (n, nx), commands (n, 6) and swing measure (n,)."""
+
+    t: FloatArray
+    x: FloatArray
+    command: FloatArray
+    swing: FloatArray
+
+
+def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float) -> FloatArray:
+    """Advance the plant by ``dt`` [s] holding ``command``, in RK4 substeps.
+
+    Substeps are at most ``plant.max_step_s`` when the plant sets it (stiff flexible links),
+    else ``DEFAULT_STEP_S``.
+    """
+    n = max(1, int(np.ceil(dt / getattr(plant, 'max_step_s', DEFAULT_STEP_S) - 1e-9)))
+    h = dt / n
+    for k in range(n):
+        x = rk4_step(lambda tt, xx: plant.rhs(tt, xx, command), t + k * h, x, h)
+    return x
+
+
+def simulate(plant: Plant, commands: FloatArray, rate_hz: float,
+             x0: FloatArray | None = None) -> Trace:
+    """Run the plant over ``commands`` (n, 6) held for 1/rate_hz each; state sampled per tick."""
+    commands = np.asarray(commands, dtype=np.float64)
+    dt = 1.0 / rate_hz
+    x = plant.initial_state() if x0 is None else np.asarray(x0, dtype=np.float64)
+    xs = np.empty((len(commands) + 1, x.size))
+    xs[0] = x
+    for k, c in enumerate(commands):
+        x = step(plant, k * dt, x, c, dt)
+        xs[k + 1] = x
+    t = np.arange(len(commands) + 1) * dt
+    cmd = np.vstack([commands, np.zeros((1, 6))])
+    return Trace(t, xs, cmd, np.array([plant.swing(s) for s in xs]))
