@@ -152,7 +152,7 @@ def test_simulate_writes_state_and_plot(tmp_path):
     for col in ('t', 'trolley', 'swing_x', 'swing_x_rate', 'cable_length'):
         assert col in data.dtype.names
     assert np.allclose(data['cable_length'], 6.0)
-    assert 2.4 < data['trolley'][-1] < 2.5  # 5 s at 0.5 m/s, less the drive lag
+    assert abs(data['trolley'][-1] - 2.5) < 1e-3  # 5 s at 0.5 m/s
     assert png.read_bytes()[:4] == b'\x89PNG'
 
 
