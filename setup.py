@@ -27,6 +27,8 @@ setup(
     entry_points={
         'console_scripts': [
             'vib-smoother = vib_smoother_ros.cli.main:main',
+            'smoother_node = vib_smoother_ros.nodes.smoother_node:main',
+            'plant_node = vib_smoother_ros.nodes.plant_node:main',
         ],
     },
 )

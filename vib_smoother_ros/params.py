@@ -48,8 +48,8 @@ SPECS: Final[tuple[ParamSpec, ...]] = (
               read_only=True),
     ParamSpec('axes', ('linear.x', 'linear.y'),
               'shaped Twist axes (linear.x ... angular.z); the others pass through with limits'),
-    ParamSpec('axis_shapers', (),
-              'per-axis shaper overrides, parallel to axes ("" keeps shaper); empty: none'),
+    ParamSpec('axis_shapers', '',
+              'per-axis shaper overrides, e.g. "angular.z=zv,linear.x=three-piece"; "" for none'),
     ParamSpec('tuning', 'pendulum', 'frequency source: pendulum (sqrt(g/L)), frequency, '
               'double_pendulum (both modes), slung_load, duffing', choices=TUNINGS),
     ParamSpec('frequency_hz', 0.5, 'design frequency when tuning is frequency or duffing [Hz]',

@@ -75,7 +75,7 @@ def test_retunes_no_step_exact_final_bounded_shift(shaper, l0, schedule, accel, 
     for j, ell in enumerate(schedule):
         lengths[(j + 1) * n_move // (len(schedule) + 1)] = ell
     u = [v] * n_move
-    tail = int(2 * 2 * math.pi * math.sqrt(46 / 9.81) * rate) + 200
+    tail = int((2 * 2 * math.pi * math.sqrt(46 / 9.81) + v / accel) * rate) + 200
     y = run(eng, u + [0.0] * tail, lengths=lengths + [None] * tail)[:, 0]
     dy = np.abs(np.diff(np.r_[0.0, y]))
     assert dy.max() <= 1.1 * accel / rate + 1e-12
@@ -210,7 +210,7 @@ def test_bypass_switch_is_bumpless():
 
 def test_synchronized_axes_share_one_kernel():
     """synchronize_axes: a diagonal move stays on its line (x/y ratio constant at every tick)."""
-    eng = make(axes=['linear.x', 'linear.y'], axis_shapers=['zv', 'two-piece'],
+    eng = make(axes=['linear.x', 'linear.y'], axis_shapers='linear.x=zv, linear.y=two-piece',
                cable_length_m=4.0)
     y = run(eng, [[0.6, 0.3, 0, 0, 0, 0]] * 500)
     moving = y[:, 0] > 1e-9
@@ -231,7 +231,7 @@ def test_same_inputs_give_bit_identical_outputs():
     ({'axes': ['linear.q']}, 'axes'), ({'max_acceleration': [-1.0] * 6}, 'max_acceleration'),
     ({'damping_ratio': 1.0}, 'damping_ratio'), ({'shaper': 'zq'}, 'shaper'),
     ({'min_length_m': 10.0, 'max_length_m': 5.0}, 'min_length_m'), ({'bogus': 1}, 'bogus'),
-    ({'max_velocity': [1.0] * 5}, 'max_velocity'), ({'rate_hz': 5.0, 'tuning': 'frequency',
+    ({'max_velocity': [1.0] * 5}, 'max_velocity'), ({'axis_shapers': 'linear.z=zv'}, 'axis_shapers'), ({'rate_hz': 5.0, 'tuning': 'frequency',
                                                      'frequency_hz': 3.0}, 'rate_hz')])
 def test_config_errors_name_the_field(values, field):
     """A configuration error names the field before anything runs."""

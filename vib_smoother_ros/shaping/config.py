@@ -96,14 +96,17 @@ class SmootherConfig:
             raise ConfigError(f'axes must be a list of distinct axis names, got {axes!r}')
         for a in axes:
             _choice('axes', a, AXES)
-        overrides = tuple(v['axis_shapers'])  # type: ignore[arg-type]
-        if overrides and len(overrides) != len(axes):
-            msg = f'axis_shapers must be empty or list one shaper per axis ({len(axes)}), ' \
-                  f'got {list(overrides)!r}'
-            raise ConfigError(msg)
         shaper = _choice('shaper', v['shaper'], SHAPER_NAMES)
-        per_axis = tuple(_choice('axis_shapers', s or shaper, SHAPER_NAMES)
-                         for s in overrides) if overrides else (shaper,) * len(axes)
+        per_axis = dict.fromkeys(axes, shaper)
+        spec = v['axis_shapers']
+        if not isinstance(spec, str):
+            raise ConfigError(f'axis_shapers must be a string like "angular.z=zv", got {spec!r}')
+        for item in filter(None, (x.strip() for x in spec.split(','))):
+            axis, sep, name = (x.strip() for x in item.partition('='))
+            if not sep or axis not in per_axis:
+                raise ConfigError(f'axis_shapers entry {item!r} must be AXIS=SHAPER with AXIS '
+                                  f'one of the shaped axes {list(axes)}')
+            per_axis[axis] = _choice('axis_shapers', name, SHAPER_NAMES)
         deriv = v['derivatives']
         if isinstance(deriv, bool) or not isinstance(deriv, int) or not 1 <= deriv <= 8:
             raise ConfigError(f'derivatives must be an integer in [1, 8], got {deriv!r}')
@@ -114,7 +117,8 @@ class SmootherConfig:
             shaper=shaper, damping_ratio=_number('damping_ratio', v['damping_ratio']),
             vtol=_number('vtol', v['vtol']), derivatives=deriv,
             rate_hz=_number('rate_hz', v['rate_hz']),
-            shaped=tuple(AXES.index(str(a)) for a in axes), axis_shapers=per_axis,
+            shaped=tuple(AXES.index(str(a)) for a in axes),
+            axis_shapers=tuple(per_axis[a] for a in axes),
             tuning=_choice('tuning', v['tuning'], TUNINGS),
             frequency_hz=_number('frequency_hz', v['frequency_hz']),
             cable_length_m=_number('cable_length_m', v['cable_length_m']),

@@ -173,6 +173,9 @@ class CommandSmoother:
         self.config = config
         self._kernel_cache.clear()
         self._ring = self._longest_support(config)
+        for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
+            if self._measured[k] is None:  # the parameter stands in until a measurement arrives
+                self._lengths[k] = configured
 
     # ----------------------------------------------------------------------------- the tick
     def tick(self, now_ns: int) -> FloatArray:

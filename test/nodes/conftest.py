@@ -1,0 +1,122 @@
+"""Real ROS 2 for node tests: one ROS_DOMAIN_ID per test, loopback only, processes from the
+console scripts, and a private rclpy Context in the test process.  Nothing is mocked."""
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parents[2]
+_counter = itertools.count()
+
+
+def _worker_index():
+    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+    return int(worker[2:]) if worker.startswith('gw') else 0
+
+
+@pytest.fixture
+def domain():
+    """A ROS_DOMAIN_ID of this test's own: 10-49 for worker 0, 50-89 for worker 1, ..."""
+    return 10 + 40 * _worker_index() + next(_counter) % 40
+
+
+@pytest.fixture
+def ros_env(domain, tmp_path):
+    """Environment for child processes: loopback discovery, own domain, logs in tmp."""
+    env = dict(os.environ)
+    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain),
+               ROS_LOG_DIR=str(tmp_path / 'ros_log'), RCUTILS_COLORIZED_OUTPUT='0',
+               FASTRTPS_DEFAULT_PROFILES_FILE=str(ROOT / 'config' / 'fastdds_loopback.xml'))
+    return env
+
+
+class Processes:
+    """Start console scripts; on teardown SIGINT them, then kill anything left."""
+
+    def __init__(self, env, tmp_path):
+        self.env = env
+        self.tmp = tmp_path
+        self.procs = []
+
+    def start(self, exe, *ros_args, name=None):
+        log = (self.tmp / f'{name or exe}.log').open('w')
+        cmd = [str(BIN / exe), '--ros-args', *ros_args]
+        p = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT)
+        self.procs.append(p)
+        return p
+
+    def log(self, name):
+        return (self.tmp / f'{name}.log').read_text()
+
+    def stop_all(self):
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+@pytest.fixture
+def procs(ros_env, tmp_path):
+    """Node processes for this test."""
+    ps = Processes(ros_env, tmp_path)
+    yield ps
+    ps.stop_all()
+
+
+class Ros:
+    """A test node in a private context on the test's domain, and helpers that spin it."""
+
+    def __init__(self, domain):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = Node('tester', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_until(self, predicate, timeout, what='condition'):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return
+            self.executor.spin_once(timeout_sec=0.02)
+        if not predicate():
+            raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def wait_matched(self, entity, timeout=10.0):
+        """Wait for discovery with a timeout (never a fixed sleep)."""
+        count = (entity.get_subscription_count if hasattr(entity, 'get_subscription_count')
+                 else entity.get_publisher_count)
+        self.spin_until(lambda: count() > 0, timeout, f'a match on {entity.topic_name}')
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def ros(domain):
+    """The test's own rclpy context and node."""
+    r = Ros(domain)
+    yield r
+    r.close()

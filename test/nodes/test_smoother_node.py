@@ -1,0 +1,262 @@
+"""smoother_node as a separate process over real DDS (loopback), from its console script."""
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, TwistStamped
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Bool, Float64
+
+from vib_smoother_ros.shaping.config import SmootherConfig
+from vib_smoother_ros.shaping.smoother import CommandSmoother
+
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+ESTOP = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BASE = {'cable_length_m': 1.0, 'max_acceleration': [1000.0] * 6, 'length_timeout_s': 0.0}
+
+
+def ros_args(values):
+    out = []
+    for k, v in values.items():
+        out += ['-p', f'{k}:={list(v) if isinstance(v, tuple) else v}']
+    return out
+
+
+class Harness:
+    """Test-side publishers and recorders around one smoother_node process."""
+
+    def __init__(self, ros, procs, values, stamped=False):
+        self.ros = ros
+        self.values = {**BASE, **values}
+        self.proc = procs.start('smoother_node', *ros_args(self.values), name='smoother')
+        n = ros.node
+        self.type = TwistStamped if stamped else Twist
+        self.out = []
+        self.diag = []
+        n.create_subscription(self.type, 'cmd_vel_smoothed', self.out.append, RELIABLE)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, RELIABLE)
+        self.cmd = n.create_publisher(self.type, 'cmd_vel', 10)
+        self.length = n.create_publisher(Float64, 'cable_length', 10)
+        self.estop = n.create_publisher(Bool, 'estop', ESTOP)
+        ros.wait_matched(self.cmd)
+        ros.spin_until(lambda: len(self.out) > 0, 10.0, 'the first output tick')
+
+    def x(self, msg):
+        return (msg.twist if self.type is TwistStamped else msg).linear.x
+
+    def send(self, vx, seconds, rate=50.0):
+        """Publish vx at ``rate`` for ``seconds`` while spinning."""
+        for _ in range(int(seconds * rate)):
+            m = self.type()
+            (m.twist if self.type is TwistStamped else m).linear.x = float(vx)
+            self.cmd.publish(m)
+            self.ros.spin_for(1.0 / rate)
+
+    def xs(self):
+        return np.array([self.x(m) for m in self.out])
+
+    def axis_value(self, axis, key):
+        for arr in reversed(self.diag):
+            for s in arr.status:
+                if s.name.endswith(axis):
+                    return {kv.key: kv.value for kv in s.values}.get(key)
+        return None
+
+    def engine_value(self, key):
+        return self.axis_value('engine', key)
+
+
+def offline_step_response(values, vx, n):
+    eng = CommandSmoother(SmootherConfig.from_mapping({**BASE, **values}))
+    out = []
+    for k in range(n):
+        eng.set_command(k * 10_000_000, [vx, 0, 0, 0, 0, 0])
+        out.append(eng.tick(k * 10_000_000)[0])
+    return np.array(out)
+
+
+@pytest.mark.ros
+def test_step_comes_out_shaped_sample_by_sample(ros, procs):
+    """A step on cmd_vel comes out equal, sample by sample, to the engine run offline."""
+    h = Harness(ros, procs, {})
+    h.send(0.5, 5.0)
+    got = h.xs()
+    first = int(np.flatnonzero(got != 0.0)[0])
+    ref = offline_step_response({}, 0.5, 600)
+    ref = ref[int(np.flatnonzero(ref != 0.0)[0]):]
+    n = min(len(got) - first, 400)  # two-piece at 1 m lasts 2 T1 = 4.01 s
+    assert n > 350
+    np.testing.assert_allclose(got[first:first + n], ref[:n], atol=1e-12)
+    assert got[first + n - 1] == pytest.approx(0.5, abs=1e-3)
+
+
+@pytest.mark.ros
+def test_cable_length_topic_retunes(ros, procs):
+    """A cable_length measurement retunes the design (diagnostics report the new frequency)."""
+    h = Harness(ros, procs, {'max_length_rate_mps': 100.0})
+    target = math.sqrt(9.81 / 4.0) / (2 * math.pi)
+
+    def tuned():
+        h.length.publish(Float64(data=4.0))
+        f = h.axis_value('linear.x', 'frequency_hz')
+        return f is not None and abs(float(f) - target) < 1e-4
+
+    ros.spin_until(tuned, 10.0, 'a retune to 4 m')
+
+
+@pytest.mark.ros
+def test_set_parameters_retunes_and_refuses_bad_values_with_reasons(ros, procs):
+    """A parameter client retunes the live node; bad values are refused with a reason."""
+    h = Harness(ros, procs, {})
+    client = AsyncParameterClient(ros.node, 'smoother')
+    ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
+
+    def set_params(*params):
+        fut = client.set_parameters(list(params))
+        ros.spin_until(fut.done, 10.0, 'set_parameters')
+        return fut.result().results
+
+    ok = set_params(Parameter('shaper', value='zv'), Parameter('cable_length_m', value=2.5))
+    assert all(r.successful for r in ok)
+    ros.spin_until(lambda: h.axis_value('linear.x', 'shaper') == 'zv', 5.0, 'shaper zv')
+    assert float(h.axis_value('linear.x', 'frequency_hz')) == pytest.approx(
+        math.sqrt(9.81 / 2.5) / (2 * math.pi), rel=1e-5)
+    bad = set_params(Parameter('damping_ratio', value=1.5))[0]
+    assert not bad.successful
+    assert 'damping_ratio' in bad.reason or 'Max' in bad.reason
+    bad = set_params(Parameter('min_length_m', value=100.0))[0]
+    assert not bad.successful
+    assert 'min_length_m' in bad.reason
+    bad = set_params(Parameter('shaper', value='bogus'))[0]
+    assert not bad.successful
+    assert 'shaper' in bad.reason
+    bad = set_params(Parameter('rate_hz', value=200.0))[0]
+    assert not bad.successful  # read-only
+    fut = client.get_parameters(['shaper', 'min_length_m'])
+    ros.spin_until(fut.done, 10.0, 'get_parameters')
+    assert [v.string_value for v in fut.result().values][0] == 'zv'
+    assert fut.result().values[1].double_value == 0.5  # unchanged
+
+
+@pytest.mark.ros
+def test_estop_zeroes_within_one_tick_latches_and_releases(ros, procs):
+    """E-stop: zero output within one tick, commands ignored while latched, explicit release."""
+    h = Harness(ros, procs, {})
+    h.send(0.5, 2.0)
+    assert h.x(h.out[-1]) > 0.1
+    before = len(h.out)
+    h.estop.publish(Bool(data=True))
+    ros.spin_until(lambda: any(h.x(m) == 0.0 for m in h.out[before:]), 2.0, 'a zero output')
+    after = [h.x(m) for m in h.out[before:]]
+    first_zero = after.index(0.0)
+    assert first_zero <= 2  # at most the tick in flight when the e-stop arrived
+    h.send(0.5, 1.0)  # ignored while latched
+    assert all(h.x(m) == 0.0 for m in h.out[before + first_zero:])
+    assert int(h.engine_value('ignored_while_latched')) > 0
+    h.estop.publish(Bool(data=False))
+    h.send(0.5, 0.5)  # still latched: release needs a command at zero first
+    assert h.x(h.out[-1]) == 0.0
+    h.send(0.0, 0.2)
+    h.send(0.5, 1.0)
+    assert h.x(h.out[-1]) > 0.0
+
+
+@pytest.mark.ros
+def test_command_timeout_gives_a_shaped_stop(ros, procs):
+    """No command for command_timeout_s: the output decays through the shaper to exactly 0."""
+    h = Harness(ros, procs, {'max_acceleration': [0.5] * 6, 'command_timeout_s': 0.3})
+    h.send(0.5, 6.0)
+    start = len(h.out)
+    ros.spin_until(lambda: h.out and h.x(h.out[-1]) == 0.0, 15.0, 'the stop to finish')
+    x = h.xs()[start - 5:]
+    assert np.abs(np.diff(x)).max() <= 1.1 * 0.5 / 100 + 1e-12  # never a step
+    assert (x > 0.0).sum() > 100  # took > 1 s: shaped, not instant
+
+
+@pytest.mark.ros
+def test_non_finite_inputs_are_refused_and_reported(ros, procs):
+    """NaN/Inf commands and lengths do not crash the node and show up in diagnostics."""
+    h = Harness(ros, procs, {})
+    for bad in (float('nan'), float('inf')):
+        m = Twist()
+        m.linear.x = bad
+        h.cmd.publish(m)
+        h.length.publish(Float64(data=bad))
+    h.length.publish(Float64(data=-1.0))
+
+    def reported():
+        return (h.engine_value('refused_commands') == '2'
+                and h.engine_value('refused_lengths') == '3')
+
+    ros.spin_until(reported, 5.0, 'refusal counts in diagnostics')
+    h.send(0.3, 1.0)
+    assert h.proc.poll() is None
+    assert np.all(np.isfinite(h.xs()))
+
+
+@pytest.mark.ros
+def test_keeps_running_under_a_1khz_burst(ros, procs):
+    """2000 commands at about 1 kHz: the node stays alive and keeps publishing finite output."""
+    h = Harness(ros, procs, {})
+    m = Twist()
+    m.linear.x = 0.4
+    start = time.perf_counter()
+    for k in range(2000):  # paced at 1 kHz without spinning in between
+        h.cmd.publish(m)
+        while time.perf_counter() < start + (k + 1) * 1e-3:
+            pass
+    ros.spin_for(0.5)
+    n = len(h.out)
+    ros.spin_for(0.5)
+    assert h.proc.poll() is None
+    assert len(h.out) > n
+    assert np.all(np.isfinite(h.xs()))
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signals_end_cleanly_after_a_final_zero(ros, procs, sig):
+    """SIGINT and SIGTERM: exit code 0, and the last command published is a zero."""
+    h = Harness(ros, procs, {})
+    h.send(0.5, 1.5)
+    assert h.x(h.out[-1]) > 0.0
+    h.proc.send_signal(sig)
+    ros.spin_until(lambda: h.proc.poll() is not None, 10.0, 'the process to exit')
+    ros.spin_for(0.3)
+    assert h.proc.returncode == 0
+    assert h.x(h.out[-1]) == 0.0
+    assert 'Traceback' not in procs.log('smoother')
+
+
+@pytest.mark.ros
+def test_stamped_twist_in_and_out(ros, procs):
+    """use_stamped: TwistStamped in and out; outputs carry the publish time and input frame."""
+    h = Harness(ros, procs, {'use_stamped': True}, stamped=True)
+    for _ in range(50):
+        m = TwistStamped()
+        m.header.frame_id = 'base_link'
+        m.twist.linear.x = 0.3
+        h.cmd.publish(m)
+        ros.spin_for(0.02)
+    last = h.out[-1]
+    assert last.header.frame_id == 'base_link'
+    assert last.header.stamp.sec > 0
+    assert last.twist.linear.x > 0.0
+
+
+@pytest.mark.ros
+def test_bad_startup_parameters_exit_2_with_one_line(procs):
+    """An invalid configuration stops the node at start with a clear message, no traceback."""
+    p = procs.start('smoother_node', '-p', 'min_length_m:=50.0', '-p', 'max_length_m:=10.0',
+                    name='bad')
+    assert p.wait(timeout=20) == 2
+    text = procs.log('bad')
+    assert 'min_length_m' in text
+    assert 'Traceback' not in text
