@@ -141,8 +141,9 @@ def test_set_parameters_retunes_and_refuses_bad_values_with_reasons(ros, procs):
     assert not bad.successful  # read-only
     fut = client.get_parameters(['shaper', 'min_length_m'])
     ros.spin_until(fut.done, 10.0, 'get_parameters')
-    assert [v.string_value for v in fut.result().values][0] == 'zv'
-    assert fut.result().values[1].double_value == 0.5  # unchanged
+    shaper, min_length = fut.result().values
+    assert shaper.string_value == 'zv'
+    assert min_length.double_value == 0.5  # unchanged
 
 
 @pytest.mark.ros

@@ -231,8 +231,9 @@ def test_same_inputs_give_bit_identical_outputs():
     ({'axes': ['linear.q']}, 'axes'), ({'max_acceleration': [-1.0] * 6}, 'max_acceleration'),
     ({'damping_ratio': 1.0}, 'damping_ratio'), ({'shaper': 'zq'}, 'shaper'),
     ({'min_length_m': 10.0, 'max_length_m': 5.0}, 'min_length_m'), ({'bogus': 1}, 'bogus'),
-    ({'max_velocity': [1.0] * 5}, 'max_velocity'), ({'axis_shapers': 'linear.z=zv'}, 'axis_shapers'), ({'rate_hz': 5.0, 'tuning': 'frequency',
-                                                     'frequency_hz': 3.0}, 'rate_hz')])
+    ({'max_velocity': [1.0] * 5}, 'max_velocity'),
+    ({'axis_shapers': 'linear.z=zv'}, 'axis_shapers'),
+    ({'rate_hz': 5.0, 'tuning': 'frequency', 'frequency_hz': 3.0}, 'rate_hz')])
 def test_config_errors_name_the_field(values, field):
     """A configuration error names the field before anything runs."""
     with pytest.raises(ConfigError, match=field):
