@@ -158,7 +158,7 @@ def test_energy_conserved_without_damping_or_drive(name, params):
 def test_energy_conserved_distributed_payload_and_duffing_link():
     """Rigid-body payload and Duffing link: relative energy drift below 1e-6 over 60 s."""
     beam = make_plant('distributed_payload')
-    link = make_plant('flexible_link', {'model': 'duffing', 'epsilon': 0.5, 'damping_ratio': 0.0,
+    link = make_plant('flexible_link', {'link_model': 'duffing', 'epsilon': 0.5, 'damping_ratio': 0.0,
                                         'frequency_hz': 2.0})
     for plant, x0 in ((beam, np.array([0, 0, 0.2, -0.1, 0, 0.0])),
                       (link, np.array([0, 0, 0.8, 0.0, 0, 0.0]))):
@@ -184,7 +184,7 @@ def test_nonlinear_pendulum_frequency_drops_with_amplitude(theta0):
 @pytest.mark.parametrize(('eps', 'amp'), [(0.1, 0.5), (0.3, 0.4)])
 def test_duffing_link_frequency_rises_with_amplitude(eps, amp):
     """Hardening link: omega = omega0 (1 + 3/8 eps a^2) to first order (theory.md 2.3-2.6)."""
-    plant = make_plant('flexible_link', {'model': 'duffing', 'epsilon': eps, 'damping_ratio': 0.0,
+    plant = make_plant('flexible_link', {'link_model': 'duffing', 'epsilon': eps, 'damping_ratio': 0.0,
                                          'frequency_hz': 1.0})
     x = plant.initial_state()
     x[2] = amp

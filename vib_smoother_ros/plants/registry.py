@@ -67,8 +67,8 @@ def _beam(p: Mapping[str, PlantValue]) -> Plant:
 
 
 def _link(p: Mapping[str, PlantValue]) -> Plant:
-    kw = {k: (str(v) if k == 'model' else float(v)) for k, v in p.items() if k not in _DRIVE}
-    return FlexibleLink(LinkParams(**kw), _drive(p))  # type: ignore[arg-type]
+    kw = {k: float(v) for k, v in p.items() if k not in _DRIVE and k != 'link_model'}
+    return FlexibleLink(LinkParams(model=str(p['link_model']), **kw), _drive(p))
 
 
 PLANTS: Final[dict[str, tuple[dict[str, PlantValue], Callable[[Mapping[str, PlantValue]], Plant]]]] = {
@@ -85,7 +85,7 @@ PLANTS: Final[dict[str, tuple[dict[str, PlantValue], Callable[[Mapping[str, Plan
                               'attitude_time_constant_s': 0.1, 'velocity_time_constant_s': 1.0,
                               'max_tilt_rad': 0.5, 'max_thrust_n': 60.0, 'planar': False},
                              _quad),
-    'flexible_link': ({'model': 'linear', 'frequency_hz': 5.0, 'damping_ratio': 0.01,
+    'flexible_link': ({'link_model': 'linear', 'frequency_hz': 5.0, 'damping_ratio': 0.01,
                        'participation_m': 0.05, 'epsilon': 0.0, 'frequency2_hz': 30.0,
                        'damping2_ratio': 0.01, 'participation2_m': 0.01,
                        'drive_time_constant_s': 0.02, 'drive_max_acceleration': 50.0}, _link),

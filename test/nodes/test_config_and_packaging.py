@@ -1,0 +1,130 @@
+"""Config files, launch files and the colcon build, as a ROS user meets them."""
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import rclpy
+import yaml
+
+from vib_smoother_ros.nodes.plant_node import PlantNode
+from vib_smoother_ros.nodes.smoother_node import SmootherNode
+from vib_smoother_ros.params import SPECS
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIGS = sorted((ROOT / 'config').glob('*.yaml'))
+MACHINES = {'bridge_crane', 'double_pendulum_crane', 'tower_crane', 'quadrotor_slung_load',
+            'flexible_link'}
+
+
+def test_one_config_per_machine_type():
+    """config/ has a ready file for each machine type."""
+    assert {p.stem for p in CONFIGS} == MACHINES
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('path', CONFIGS, ids=lambda p: p.stem)
+def test_config_loads_into_real_nodes_and_every_key_is_declared(path, domain):
+    """Both sections load into real nodes; every key is a declared parameter; all documented."""
+    data = yaml.safe_load(path.read_text())
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        args = ['--ros-args', '--params-file', str(path)]
+        for cls, section in ((SmootherNode, 'smoother'), (PlantNode, 'plant')):
+            node = cls(context=ctx, cli_args=args)
+            declared = set(node._parameters) - {'use_sim_time', 'start_type_description_service'}
+            keys = set(data[section]['ros__parameters'])
+            assert keys <= declared, f'undeclared in {path.name}: {keys - declared}'
+            for key, value in data[section]['ros__parameters'].items():
+                got = node.get_parameter(key).value
+                assert list(got) == value if isinstance(value, list) else got == value
+            node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+    text = path.read_text()
+    for spec in SPECS:  # documented: each smoother parameter with its comment
+        assert f'    {spec.name}: ' in text
+        assert spec.description in text
+
+
+def console_scripts():
+    tree = ast.parse((ROOT / 'setup.py').read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and ' = ' in node.value:
+            yield node.value.split(' = ')[0]
+
+
+def launch_nodes(path):
+    tree = ast.parse(path.read_text())
+    defaults = {}
+    for call in (n for n in ast.walk(tree) if isinstance(n, ast.Call)):
+        name = getattr(call.func, 'id', getattr(call.func, 'attr', ''))
+        kw = {k.arg: k.value for k in call.keywords}
+        if name == 'DeclareLaunchArgument' and 'default_value' in kw:
+            defaults[call.args[0].value] = kw['default_value'].value
+        if name == 'Node':
+            remaps = [e.elts[0].value for e in kw['remappings'].elts] if 'remappings' in kw else []
+            yield kw['executable'].value, remaps, defaults
+
+
+@pytest.mark.parametrize('path', sorted((ROOT / 'launch').glob('*.launch.py')),
+                         ids=lambda p: p.name)
+def test_launch_files_name_only_things_that_exist(path):
+    """Every executable, params file and remapped topic a launch file names exists."""
+    topics = {'cmd_vel', 'cmd_vel_smoothed', 'cable_length', 'cable_length_2', 'estop',
+              'joint_states', 'payload_pose'}
+    found = list(launch_nodes(path))
+    assert found
+    for exe, remaps, defaults in found:
+        assert exe in set(console_scripts())
+        assert (ROOT / 'config' / f'{defaults["config"]}.yaml').exists()
+        assert set(remaps) <= topics
+
+
+def test_node_topics_match_the_documented_names(domain):
+    """The nodes really use the topic names the launch files remap."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        node = SmootherNode(context=ctx)
+        subs = {s.topic_name for s in node.subscriptions}
+        pubs = {p.topic_name for p in node.publishers}
+        assert {'/cmd_vel', '/cable_length', '/cable_length_2', '/estop'} <= subs
+        assert {'/cmd_vel_smoothed', '/diagnostics'} <= pubs
+        node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+
+
+def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
+    """colcon build: lib/vib_smoother_ros/<exe> for each node and the CLI, index entry, share."""
+    src = tmp_path / 'src' / 'vib_smoother_ros'
+    files = subprocess.run(['git', 'ls-files', '-co', '--exclude-standard'], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        if (ROOT / f).is_file():
+            (src / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / f, src / f)
+    env = dict(os.environ, PATH=f'{Path(sys.executable).parent}:{os.environ["PATH"]}')
+    proc = subprocess.run(['colcon', 'build', '--base-paths', 'src'], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    inst = tmp_path / 'install' / 'vib_smoother_ros'
+    for exe in ('smoother_node', 'plant_node', 'vib-smoother'):
+        assert os.access(inst / 'lib' / 'vib_smoother_ros' / exe, os.X_OK)
+    assert (inst / 'share' / 'ament_index' / 'resource_index' / 'packages'
+            / 'vib_smoother_ros').exists()
+    assert (inst / 'share' / 'vib_smoother_ros' / 'package.xml').exists()
+    for cfg in CONFIGS:
+        assert (inst / 'share' / 'vib_smoother_ros' / 'config' / cfg.name).exists()
+    assert (inst / 'share' / 'vib_smoother_ros' / 'launch' / 'smoother.launch.py').exists()
+    run = subprocess.run([str(inst / 'lib' / 'vib_smoother_ros' / 'vib-smoother'), 'design',
+                          'zv', '--frequency', '1', '--json'], capture_output=True, text=True,
+                         env=env, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert '"shaper": "zv"' in run.stdout

@@ -1,0 +1,87 @@
+"""plant_node alone and smoother_node + plant_node together, as processes over real DDS."""
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, Twist
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.mark.ros
+def test_plant_node_publishes_state_length_pose_and_clock(ros, procs):
+    """joint_states with named joints, cable_length, payload pose and /clock; hoist works."""
+    procs.start('plant_node', '-p', 'model:=bridge_crane', '-p', 'cable_length_m:=4.0',
+                '-p', 'publish_clock:=true', name='plant')
+    js, lengths, poses, clock = [], [], [], []
+    n = ros.node
+    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    n.create_subscription(Float64, 'cable_length', lengths.append, qos_profile_sensor_data)
+    n.create_subscription(PoseStamped, 'payload_pose', poses.append, RELIABLE)
+    n.create_subscription(Clock, '/clock', clock.append, RELIABLE)
+    cmd = n.create_publisher(Twist, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    ros.spin_until(lambda: js and lengths and poses and clock, 10.0, 'plant outputs')
+    names = list(js[-1].name)
+    for joint in ('trolley', 'bridge', 'swing_x', 'swing_y', 'cable_length'):
+        assert joint in names
+    assert lengths[-1].data == pytest.approx(4.0)
+    assert poses[-1].pose.position.z == pytest.approx(-4.0, abs=1e-6)
+    up = Twist()
+    up.linear.z = 0.5  # hoist up at 0.5 m/s for 2 s
+    for _ in range(100):
+        cmd.publish(up)
+        ros.spin_for(0.02)
+    assert lengths[-1].data < 3.5
+    t = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clock]
+    assert np.all(np.diff(t) > 0)
+
+
+def residual_swing(js, t_from):
+    sw = [m.position[list(m.name).index('swing_x')] for m in js
+          if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec >= t_from]
+    return float(np.max(np.abs(sw)))
+
+
+@pytest.mark.ros
+def test_smoother_and_plant_remove_the_swing_of_a_full_speed_move(ros, procs):
+    """Full-speed start and stop: through the smoother < 5 % of the residual swing without it.
+
+    Two smoother + plant pairs run side by side in namespaces /shaped and /raw (bypass), fed the
+    same operator commands.
+    """
+    common = ['-p', 'cable_length_m:=1.0', '-p', 'max_acceleration:=[5.0,5.0,5.0,5.0,5.0,5.0]',
+              '-p', 'command_timeout_s:=1.0']
+    for ns, mode in (('shaped', 'shaping'), ('raw', 'bypass')):
+        procs.start('plant_node', '-r', f'__ns:=/{ns}', '-p', 'cable_length_m:=1.0',
+                    name=f'plant_{ns}')
+        procs.start('smoother_node', '-r', f'__ns:=/{ns}', '-p', f'mode:={mode}', *common,
+                    name=f'smoother_{ns}')
+    n = ros.node
+    js = {'shaped': [], 'raw': []}
+    pubs = {}
+    for ns in js:
+        n.create_subscription(JointState, f'/{ns}/joint_states', js[ns].append, RELIABLE)
+        pubs[ns] = n.create_publisher(Twist, f'/{ns}/cmd_vel', 10)
+    for p in pubs.values():
+        ros.wait_matched(p)
+    ros.spin_until(lambda: all(js.values()), 10.0, 'both plants running')
+    move = Twist()
+    move.linear.x = 0.5
+    for k in range(int(11.0 * 50)):  # 4 s at full speed, then 7 s of zero commands
+        m = move if k < 200 else Twist()
+        for p in pubs.values():
+            p.publish(m)
+        ros.spin_for(0.02)
+        if k == 200 + 5 * 50:  # the shaped stop (4 s) has finished by then
+            now = ros.node.get_clock().now().nanoseconds * 1e-9
+    raw, shaped = residual_swing(js['raw'], now), residual_swing(js['shaped'], now)
+    assert raw > 0.02  # the unshaped stop leaves a real swing (rad)
+    assert shaped < 0.05 * raw
+    # smoothing moves the load as far as the operator commanded: both trolleys end together
+    ends = [m[-1].position[list(m[-1].name).index('trolley')] for m in (js['shaped'], js['raw'])]
+    assert ends[0] == pytest.approx(ends[1], abs=0.02)
+    assert ends[0] > 1.5
