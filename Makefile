@@ -20,8 +20,7 @@ $(VENV)/.installed: requirements.txt
 	touch $@
 
 demo: venv
-	$(PY) -m vib_smoother_ros.cli.main design three-piece --cable-length 8 --rate 100
-	$(PY) -m vib_smoother_ros.cli.main sensitivity three-piece --cable-length 8 --plot out/sensitivity.png
+	$(PY) -m vib_smoother_ros.nodes.demo
 
 test: venv lint
 	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 test

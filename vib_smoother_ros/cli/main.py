@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vib_smoother_ros.cli import design_cmd, filter_cmd, simulate_cmd
+from vib_smoother_ros.cli import bag_cmd, design_cmd, filter_cmd, simulate_cmd
 from vib_smoother_ros.cli.common import CliError
 
 
@@ -18,6 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
     design_cmd.register(sub)
     filter_cmd.register(sub)
     simulate_cmd.register(sub)
+    bag_cmd.register(sub)
     return parser
 
 

@@ -40,6 +40,7 @@ from vib_smoother_ros.nodes.conversions import twist_to_vector, vector_to_twist
 from vib_smoother_ros.nodes.ros_params import declare_all, merged
 from vib_smoother_ros.params import SPECS
 from vib_smoother_ros.shaping.config import ConfigError, SmootherConfig
+from vib_smoother_ros.shaping.diagnostics import entries
 from vib_smoother_ros.shaping.smoother import CommandSmoother, EngineStatus
 
 if TYPE_CHECKING:
@@ -52,39 +53,11 @@ _OWN = frozenset(s.name for s in SPECS)
 
 
 def diagnostics(status: EngineStatus, name: str) -> list[DiagnosticStatus]:
-    """One DiagnosticStatus for the engine and one per shaped or limited axis."""
-    if status.latched:
-        level, msg = DiagnosticStatus.ERROR, 'e-stop latched'
-    elif status.timed_out and not status.idle:
-        level, msg = DiagnosticStatus.WARN, 'command timeout: shaped stop'
-    elif any(a.fallback for a in status.axes):
-        level, msg = DiagnosticStatus.WARN, 'cable length stale: robust fallback design'
-    else:
-        level, msg = DiagnosticStatus.OK, 'idle' if status.idle else 'shaping'
-    counters = {'timed_out': status.timed_out, 'latched': status.latched,
-                'release_pending': status.release_pending,
-                'refused_commands': status.refused_commands,
-                'refused_stamps': status.refused_stamps,
-                'refused_lengths': status.refused_lengths,
-                'ignored_while_latched': status.ignored_while_latched,
-                'output_slewed': status.output_slewed}
-    top = DiagnosticStatus(level=level, name=f'{name}: engine', message=msg,
-                           hardware_id='vib_smoother',
-                           values=[KeyValue(key=k, value=str(v)) for k, v in counters.items()])
-    out = [top]
-    for a in status.axes:
-        if a.mode == 'pass-through' and not a.limiting:
-            continue
-        lvl = DiagnosticStatus.WARN if (a.fallback or a.limiting) else DiagnosticStatus.OK
-        vals = {'mode': a.mode, 'shaper': a.shaper, 'frequency_hz': f'{a.frequency_hz:.6g}',
-                'damping_ratio': f'{a.damping_ratio:.4g}', 'delay_s': f'{a.delay_s:.6g}',
-                'duration_s': f'{a.duration_s:.6g}', 'length_m': f'{a.length_m:.6g}',
-                'length_age_s': f'{a.length_age_s:.3f}', 'fallback': str(a.fallback),
-                'limiting': str(a.limiting), 'distance_shift': f'{a.distance_shift:.6g}'}
-        out.append(DiagnosticStatus(level=lvl, name=f'{name}: {a.axis}', message=a.mode,
-                                    hardware_id='vib_smoother',
-                                    values=[KeyValue(key=k, value=v) for k, v in vals.items()]))
-    return out
+    """The engine's diagnostic entries as DiagnosticStatus messages."""
+    return [DiagnosticStatus(level=bytes([e.level]), name=e.name, message=e.message,
+                             hardware_id='vib_smoother',
+                             values=[KeyValue(key=k, value=v) for k, v in e.values.items()])
+            for e in entries(status, name)]
 
 
 class SmootherNode(Node):

@@ -1,0 +1,1 @@
+"""MCAP bags: scenarios, offline replay, reports (rosbags and mcap; no ROS)."""

@@ -1,0 +1,93 @@
+"""``vib-smoother replay``, ``report`` and ``play`` (the last needs ROS, imported on use)."""
+
+from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING
+
+from vib_smoother_ros.bags.io import BagError
+from vib_smoother_ros.cli.common import CliError
+from vib_smoother_ros.plants.registry import PLANTS
+
+if TYPE_CHECKING:
+    import argparse
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the subcommands."""
+    p = sub.add_parser('replay', help='replay a bag offline through the smoother (and a plant)')
+    p.add_argument('bag', help='input bag (rosbag2 directory, MCAP)')
+    p.add_argument('--params', required=True, metavar='config/X.yaml',
+                   help='ROS params file with smoother (and plant) sections')
+    p.add_argument('--plant', choices=sorted(PLANTS), metavar='MODEL',
+                   help='simulate this plant behind the smoother: ' + ', '.join(PLANTS))
+    p.add_argument('--output', required=True, metavar='OUT_BAG', help='bag to write')
+    p.set_defaults(func=run_replay)
+
+    p = sub.add_parser('report', help='swing metrics per move of a replayed or recorded bag')
+    p.add_argument('bag')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.add_argument('--plot', metavar='FILE.png', help='command, swing and cable length plot')
+    p.set_defaults(func=run_report)
+
+    p = sub.add_parser('play', help='publish a bag live over ROS 2 and optionally record')
+    p.add_argument('bag')
+    p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (default 1)')
+    p.add_argument('--clock', action='store_true', help='publish /clock from the bag times')
+    p.add_argument('--record', metavar='OUT_BAG', help='record topics to this bag')
+    p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
+                   help='topics to record (with --record)')
+    p.add_argument('--play-topics', nargs='+', metavar='TOPIC',
+                   help='bag topics to publish (default: all)')
+    p.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO',
+                   help='publish a bag topic under another name')
+    p.set_defaults(func=run_play)
+
+
+def run_replay(args: argparse.Namespace) -> None:
+    """Offline replay, deterministic, no DDS."""
+    from vib_smoother_ros.bags.replay import replay
+
+    try:
+        s = replay(args.bag, args.params, args.output, plant_model=args.plant)
+    except BagError as err:
+        raise CliError(str(err)) from None
+    print(f'replayed {s.inputs} input messages over {s.duration_s:.1f} s ({s.ticks} ticks); '
+          f'wrote {s.written} messages to {args.output}')
+
+
+def run_report(args: argparse.Namespace) -> None:
+    """Print the per-move report; optionally plot."""
+    from vib_smoother_ros.bags.report import format_report, plot_report, report
+
+    try:
+        rep = report(args.bag)
+    except BagError as err:
+        raise CliError(str(err)) from None
+    if args.plot:
+        plot_report(rep, args.plot)
+    print(json.dumps(rep.summary) if args.json else format_report(rep))
+    if args.plot and not args.json:
+        print(f'plot written to {args.plot}')
+
+
+def run_play(args: argparse.Namespace) -> None:
+    """Live playback with optional recording; exits non-zero if anything was lost."""
+    from vib_smoother_ros.nodes.player import play
+
+    if not args.rate > 0.0:
+        raise CliError(f'--rate must be positive, got {args.rate}')
+    remap = {}
+    for item in args.remap:
+        src, sep, dst = item.partition(':=')
+        if not sep:
+            raise CliError(f'--remap takes FROM:=TO, got {item!r}')
+        remap[src] = dst
+    try:
+        result = play(args.bag, rate=args.rate, clock=args.clock, record=args.record,
+                      record_topics=args.topics, play_topics=args.play_topics, remap=remap)
+    except BagError as err:
+        raise CliError(str(err)) from None
+    print(result.describe())
+    if not result.lossless:
+        raise CliError('messages were lost: ' + result.describe())
