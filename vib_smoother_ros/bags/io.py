@@ -75,10 +75,12 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None) -> list
 
 def decode(msg: RawMessage) -> Any:
     """Deserialise a message with the Jazzy typestore."""
+    if msg.msgtype not in TYPESTORE.types:
+        raise BagError(f'unknown message type {msg.msgtype} on {msg.topic}')
     try:
         return TYPESTORE.deserialize_cdr(msg.data, msg.msgtype)
-    except KeyError:
-        raise BagError(f'unknown message type {msg.msgtype} on {msg.topic}') from None
+    except Exception as err:  # rosbags raises several kinds for damaged payloads
+        raise BagError(f'cannot decode a {msg.msgtype} on {msg.topic}: {err}') from None
 
 
 def encode(obj: Any, msgtype: str) -> bytes:

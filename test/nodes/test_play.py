@@ -1,0 +1,120 @@
+"""vib-smoother play: live playback over real DDS into real nodes, recording, loss checks."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from vib_smoother_ros.bags.io import decode, read_messages
+from vib_smoother_ros.bags.replay import replay
+from vib_smoother_ros.bags.scenarios import CMD_HZ, Scenario, _constant_length, _profile, write_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+FIXTURES = sorted(p for p in (ROOT / 'bags').iterdir() if p.is_dir())
+
+
+def config_of(bag):
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    return meta['rosbag2_bagfile_information']['custom_data']['vib_smoother.config']
+
+
+def play_cli(env, *args):
+    return subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play', *args],
+                          capture_output=True, text=True, timeout=300, env=env)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('bag', FIXTURES, ids=lambda p: p.name)
+def test_play_every_fixture_live_lossless_and_record(bag, procs, ros_env, tmp_path):
+    """Each fixture plays into smoother_node + plant_node at 8x; nothing lost; the recording is
+    read back by rosbags and by mcap-ros2-support."""
+    cfg = str(ROOT / 'config' / f'{config_of(bag)}.yaml')
+    procs.start('plant_node', '--params-file', cfg, name='plant')
+    procs.start('smoother_node', '--params-file', cfg, name='smoother')
+    out = tmp_path / 'rec'
+    proc = play_cli(ros_env, str(bag), '--rate', '8', '--play-topics', '/cmd_vel', '--record',
+                    str(out), '--topics', '/cmd_vel', '/cmd_vel_smoothed', '/joint_states')
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'lossless' in proc.stdout
+    msgs = read_messages(out)
+    counts = {t: sum(m.topic == t for m in msgs) for t in ('/cmd_vel', '/cmd_vel_smoothed',
+                                                         '/joint_states')}
+    assert counts['/cmd_vel'] == sum(m.topic == '/cmd_vel' for m in read_messages(bag))
+    assert counts['/cmd_vel_smoothed'] > 10
+    assert counts['/joint_states'] > 10
+    with (tmp_path / 'rec.mcap').open('rb') as fh:
+        decoded = list(make_reader(fh, decoder_factories=[DecoderFactory()])
+                       .iter_decoded_messages())
+    assert len(decoded) == len(msgs)
+
+
+@pytest.mark.ros
+def test_live_recording_matches_offline_replay_within_a_tick(procs, ros_env, tmp_path):
+    """At 1x, smoother_node's recorded output equals the offline replay within the tick
+    quantisation: each live sample lies within the offline output over +-1 tick of its time."""
+    s = Scenario('short', 'bridge_crane', 'step', _profile(8.0, (1.0, 4.0, 0, 0.6)),
+                 _constant_length(8.0, 1.5))
+    bag = write_scenario(s, tmp_path)
+    cfg = tmp_path / 'cfg.yaml'
+    data = yaml.safe_load((ROOT / 'config' / 'bridge_crane.yaml').read_text())
+    data['smoother']['ros__parameters'].update(cable_length_m=1.5, max_length_m=2.0,
+                                               min_length_m=1.0)
+    cfg.write_text(yaml.safe_dump(data))
+    procs.start('smoother_node', '--params-file', str(cfg), name='smoother')
+    live = tmp_path / 'live'
+    proc = play_cli(ros_env, str(bag), '--record', str(live), '--topics', '/cmd_vel',
+                    '/cmd_vel_smoothed')
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    offline = tmp_path / 'offline'
+    replay(bag, cfg, offline)
+
+    def series(path):
+        msgs = read_messages(path)
+        t0 = next(m.stamp_ns for m in msgs if m.topic == '/cmd_vel')
+        out = [(m.stamp_ns - t0, decode(m).linear.x) for m in msgs
+               if m.topic == '/cmd_vel_smoothed']
+        return np.array([o[0] for o in out]) / 1e9, np.array([o[1] for o in out])
+
+    t_live, y_live = series(live)
+    t_off, y_off = series(offline)
+    dt = 1.0 / 100.0
+    y_max = np.abs(np.diff(y_off)).max()  # largest change in one tick
+    mask = (t_live > 0.0) & (t_live < t_off[-1] - 2 * dt)
+    lo = np.interp(t_live[mask] - 2 * dt, t_off, y_off)
+    hi = np.interp(t_live[mask] + 2 * dt, t_off, y_off)
+    band_lo, band_hi = np.minimum(lo, hi) - y_max, np.maximum(lo, hi) + y_max
+    inside = (y_live[mask] >= band_lo) & (y_live[mask] <= band_hi)
+    assert inside.mean() > 0.99, f'{(~inside).sum()} of {inside.size} samples outside'
+    assert y_live.max() == pytest.approx(y_off.max(), abs=y_max)
+
+
+def test_play_bad_bag_is_one_line_exit_2(ros_env, tmp_path):
+    """A missing bag: one line naming it, exit 2."""
+    proc = play_cli(ros_env, str(tmp_path / 'nope'))
+    assert proc.returncode == 2
+    assert 'nope' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.ros
+def test_play_publishes_clock(ros, ros_env, tmp_path):
+    """--clock drives /clock from the bag's timestamps."""
+    from rosgraph_msgs.msg import Clock
+
+    s = Scenario('c', 'bridge_crane', 'x', _profile(1.0, (0.0, 1.0, 0, 0.1)), None)
+    bag = write_scenario(s, tmp_path)
+    got = []
+    ros.node.create_subscription(Clock, '/clock', got.append, 100)
+    p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play', str(bag),
+                          '--clock'], env=ros_env, stdout=subprocess.PIPE, text=True)
+    ros.spin_until(lambda: p.poll() is not None, 30.0, 'play to finish')
+    ros.spin_for(0.2)
+    assert p.returncode == 0
+    assert len(got) >= CMD_HZ * 0.5
+    t = [c.clock.sec + 1e-9 * c.clock.nanosec for c in got]
+    assert np.all(np.diff(t) > 0)
