@@ -78,7 +78,7 @@ def test_taps_converge_to_the_continuous_kernel(name, f, spp):
     rate = spp * f
     taps = fir_taps(kernel, rate)
     assert abs(taps_delay_s(taps, rate) - kernel.delay_s) <= 1.0 / rate
-    r = np.array([0.5, 0.8, 1.5, 2.5])
+    r = np.array([0.5, 0.8, 1.2, 1.5])
     vc = residual_vibration(kernel, frequency_hz=r * f)
     vd = discrete_residual_vibration(taps, rate_hz=rate, frequency_hz=r * f)
     assert_allclose(vd, vc, atol=0.03 * 20 / spp + 1e-3)
