@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from datetime import UTC, datetime
@@ -97,30 +98,109 @@ def offline_hour(seconds: float) -> dict[str, float]:
     return {'simulated_s': seconds, 'wall_s': wall, 'real_time_factor': seconds / wall}
 
 
+def replay_speed(seconds: float) -> dict[str, float]:
+    """Engine plus bridge-crane plant over a recorded operator log, the way replay runs them."""
+    from vib_smoother_ros.plants.closed_loop import run_closed_loop
+    from vib_smoother_ros.plants.registry import make_plant
+
+    rate = 100.0
+    n = int(seconds * rate)
+    rng = np.random.default_rng(4)
+    segments = rng.integers(50, 800, n // 50 + 1)
+    levels = rng.uniform(-1, 1, segments.size) * (rng.random(segments.size) > 0.3)
+    cmd = np.zeros((n, 6))
+    cmd[:, 0] = np.repeat(levels, segments)[:n]
+    eng = CommandSmoother(SmootherConfig.from_mapping({'cable_length_m': 8.0}))
+    plant = make_plant('bridge_crane', {'cable_length_m': 8.0})
+    t0 = time.perf_counter()
+    run_closed_loop(plant, eng, cmd)
+    wall = time.perf_counter() - t0
+    return {'simulated_s': seconds, 'wall_s': wall, 'real_time_factor': seconds / wall}
+
+
+def _f(x: object, fmt: str = '.4f') -> str:
+    return '-' if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, fmt)
+
+
 def main() -> None:
-    """Run the benchmark parts and write the results files."""
+    """Run every benchmark part and write the results files."""
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument('--quick', action='store_true', help='one small run of each part (CI)')
+    ap.add_argument('--out', type=Path, default=OUT, help='folder for results.md/json')
     args = ap.parse_args()
-    ticks, reps, hour = (300, 1, 60.0) if args.quick else (3000, 5, 3600.0)
+    from bench import node_cost, swing
+
+    quick = args.quick
+    ticks, reps, hour, replay_s, node_s = (
+        (300, 1, 60.0, 10.0, 1.5) if quick else (3000, 5, 3600.0, 300.0, 10.0))
+    started = time.perf_counter()
     cost = [tick_cost(ell, rate, ticks, reps) for rate in (100.0, 500.0)
             for ell in (1.0, 10.0, 30.0, 60.0)]
     offline = offline_hour(hour)
+    rspeed = replay_speed(replay_s)
+    table = swing.swing_table(quick)
+    dp = swing.double_pendulum_modes(quick)
+    hoist = swing.hoisting(quick)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    latency = [node_cost.paired_latency(r, node_s, env) for r in (100.0, 500.0)]
+    tick_pub = node_cost.tick_to_publish(500 if quick else 5000)
     meta = {'date': datetime.now(UTC).strftime('%Y-%m-%d'), 'python': platform.python_version(),
-            'machine': f'{platform.machine()}, {platform.node()}', 'quick': args.quick}
-    results = {'meta': meta, 'tick_cost': cost, 'offline': offline}
-    lines = [f'# Benchmark results ({meta["date"]}, Python {meta["python"]}, '
-             f'{meta["machine"]}{", quick" if args.quick else ""})', '',
-             '## Engine cost per tick, three shaped axes, two-piece smoother (median)', '',
-             '| rope [m] | rate [Hz] | taps | engine [us] | dense scatter [us] | ratio |',
-             '|---|---|---|---|---|---|']
+            'machine': f'{platform.machine()}, {os.cpu_count()} cores', 'quick': quick,
+            'seconds': time.perf_counter() - started}
+    results = {'meta': meta, 'tick_cost': cost, 'offline': offline, 'replay': rspeed,
+               'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'latency': latency,
+               'tick_to_publish': tick_pub}
+    lines = [f'# Benchmark results ({meta["date"]}, Python {meta["python"]}, {meta["machine"]}'
+             f'{", quick" if quick else ""}; {meta["seconds"]:.0f} s)', '']
+    lines += ['## 1. Swing removed per second of delay', '',
+              'Closed loop (engine + simulated plant), filters tuned to the plant\'s lowest mode at '
+              'the design length; "length" is the actual cable over the design one. Residual and '
+              'peak swing in rad; "ramp" is the residual of a trapezoidal acceleration ramp '
+              '(nav2-style velocity smoother) with the same added delay.', '',
+              '| case | profile | length | filter | residual | peak | move [s] | delay [s] | '
+              'removed | removed per s | ramp, same delay |', '|---|---|---|---|---|---|---|---|---|---|---|']
+    lines += [f'| {r["case"]} | {r["profile"]} | {r["length_scale"]:g} | {r["filter"]} | '
+              f'{_f(r["residual"])} | {_f(r["peak"])} | {_f(r["move_s"], ".2f")} | '
+              f'{_f(r["delay_s"], ".2f")} | {_f(100 * r["removed"], ".1f")} % | '
+              f'{_f(100 * r["removed_per_s"], ".1f")} %/s | {_f(r["ramp_residual"])} |'
+              for r in table]
+    lines += ['', '### Double pendulum: two-mode forms and the second mode', '',
+              '| variant | residual [rad] | delay [s] | mode-2 amplitude [rad] |', '|---|---|---|---|']
+    lines += [f'| {r["variant"]} | {_f(r["residual"])} | {_f(r["delay_s"], ".2f")} | '
+              f'{_f(r["mode2_amplitude"], ".5f")} |' for r in dp]
+    lines += ['', '### Hoisting during travel: live retune against a frozen kernel', '',
+              '| filter | variant | residual [rad] | delay [s] |', '|---|---|---|---|']
+    lines += [f'| {r["filter"]} | {r["variant"]} | {_f(r["residual"])} | {_f(r["delay_s"], ".2f")} |'
+              for r in hoist]
+    lines += ['', '## 2. Node cost (paired: smoother_node in bypass and a plain timer relay, '
+              'running at the same time)', '',
+              '| rate | smoother median / p90 [us] | relay median / p90 [us] | ratio of medians | '
+              'smoother CPU [% core] | relay CPU [% core] | smoother RSS [MB] | relay RSS [MB] |',
+              '|---|---|---|---|---|---|---|---|']
+    for r in latency:
+        s, b = r['smoother'], r['relay']
+        lines.append(f'| {r["rate_hz"]:g} Hz | {s["median_us"]:.0f} / {s["p90_us"]:.0f} | '
+                     f'{b["median_us"]:.0f} / {b["p90_us"]:.0f} | {r["ratio_median"]:.2f} | '
+                     f'{s["cpu_percent"]:.1f} | {b["cpu_percent"]:.1f} | {s["rss_mb"]:.0f} | '
+                     f'{b["rss_mb"]:.0f} |')
+    lines += ['', f'Timer callback entry to publish, three shaped axes at 500 Hz, 60 m rope '
+              f'(in-process): median {tick_pub["median_us"]:.0f} us, p90 '
+              f'{tick_pub["p90_us"]:.0f} us.', '',
+              '## 3. Engine cost per tick against rope length (three shaped axes, two-piece; '
+              'dense scatter = every tap scattered, the obvious implementation)', '',
+              '| rope [m] | rate [Hz] | taps | engine [us] | dense scatter [us] | ratio |',
+              '|---|---|---|---|---|---|']
     lines += [f'| {c["length_m"]:g} | {c["rate_hz"]:g} | {c["taps"]} | {c["engine_us"]:.1f} | '
               f'{c["dense_us"]:.1f} | {c["dense_us"] / c["engine_us"]:.2f} |' for c in cost]
-    lines += ['', '## Offline throughput (engine only, two shaped axes, 100 Hz log)', '',
-              f'{offline["simulated_s"]:g} s of commands in {offline["wall_s"]:.2f} s: '
-              f'{offline["real_time_factor"]:.0f}x real time', '']
-    (OUT / 'results.md').write_text('\n'.join(lines))
-    (OUT / 'results.json').write_text(json.dumps(results, indent=2) + '\n')
+    lines += ['', '## 4. Offline speed', '',
+              f'- Engine alone, {offline["simulated_s"]:g} s of 100 Hz commands (two shaped axes): '
+              f'{offline["wall_s"]:.2f} s, {offline["real_time_factor"]:.0f}x real time.',
+              f'- Engine + bridge-crane plant (RK4, 5 ms substeps), {rspeed["simulated_s"]:g} s of '
+              f'commands: {rspeed["wall_s"]:.2f} s, {rspeed["real_time_factor"]:.0f}x real time.',
+              '']
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / 'results.md').write_text('\n'.join(lines))
+    (args.out / 'results.json').write_text(json.dumps(results, indent=2, default=float) + '\n')
     print('\n'.join(lines))
 
 

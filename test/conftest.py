@@ -1,7 +1,9 @@
 """Shared test settings: hypothesis profiles and loopback-only ROS environment."""
 
+import itertools
 import os
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile('dev', max_examples=50, deadline=None)
@@ -11,3 +13,17 @@ settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'dev'))
 
 # Every test run keeps DDS on loopback, whatever started pytest.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+
+_counter = itertools.count()
+
+
+def _worker_index():
+    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
+    return int(worker[2:]) if worker.startswith('gw') else 0
+
+
+@pytest.fixture
+def domain():
+    """A ROS_DOMAIN_ID of this test's own: 10-49 for worker 0, 50-89 for worker 1, ..."""
+    return 10 + 40 * _worker_index() + next(_counter) % 40

@@ -1,7 +1,6 @@
 """Real ROS 2 for node tests: one ROS_DOMAIN_ID per test, loopback only, processes from the
 console scripts, and a private rclpy Context in the test process.  Nothing is mocked."""
 
-import itertools
 import os
 import signal
 import subprocess
@@ -16,20 +15,6 @@ from rclpy.node import Node
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[2]
-_counter = itertools.count()
-
-
-def _worker_index():
-    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0')
-    return int(worker[2:]) if worker.startswith('gw') else 0
-
-
-@pytest.fixture
-def domain():
-    """A ROS_DOMAIN_ID of this test's own: 10-49 for worker 0, 50-89 for worker 1, ..."""
-    return 10 + 40 * _worker_index() + next(_counter) % 40
-
-
 @pytest.fixture
 def ros_env(domain, tmp_path):
     """Environment for child processes: loopback discovery, own domain, logs in tmp."""

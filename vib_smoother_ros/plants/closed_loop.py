@@ -21,10 +21,12 @@ _NS = 1_000_000_000
 
 
 def run_closed_loop(plant: Plant, smoother: CommandSmoother, commands: FloatArray, *,
-                    feed_length: bool = True) -> Trace:
+                    feed_length: bool = True, max_step_s: float | None = None) -> Trace:
     """Drive ``plant`` through ``smoother`` with one operator command (6,) per tick.
 
-    Returns the trace with the *smoothed* command that reached the drive.
+    ``feed_length`` passes the plant's cable length to the smoother every tick (live retune);
+    ``max_step_s`` bounds the integrator's substep.  Returns the trace with the *smoothed*
+    command that reached the drive.
     """
     rate = smoother.config.rate_hz
     dt = 1.0 / rate
@@ -42,7 +44,7 @@ def run_closed_loop(plant: Plant, smoother: CommandSmoother, commands: FloatArra
                 smoother.set_length(now, length)
         smoother.set_command(now, commands[k])
         sent[k] = smoother.tick(now)
-        x = step(plant, k * dt, x, sent[k], dt)
+        x = step(plant, k * dt, x, sent[k], dt, max_step_s=max_step_s)
         xs[k + 1] = x
     t = np.arange(n + 1) * dt
     return Trace(t, xs, sent, np.array([plant.swing(s) for s in xs]))

@@ -31,13 +31,15 @@ class Trace:
     swing: FloatArray
 
 
-def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float) -> FloatArray:
+def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, *,
+         max_step_s: float | None = None) -> FloatArray:
     """Advance the plant by ``dt`` [s] holding ``command``, in RK4 substeps.
 
-    Substeps are at most ``plant.max_step_s`` when the plant sets it (stiff flexible links),
-    else ``DEFAULT_STEP_S``.
+    Substeps are at most ``max_step_s``, else ``plant.max_step_s`` when the plant sets it (stiff
+    flexible links), else ``DEFAULT_STEP_S``.
     """
-    n = max(1, int(np.ceil(dt / getattr(plant, 'max_step_s', DEFAULT_STEP_S) - 1e-9)))
+    h_max = max_step_s or getattr(plant, 'max_step_s', DEFAULT_STEP_S)
+    n = max(1, int(np.ceil(dt / h_max - 1e-9)))
     h = dt / n
     for k in range(n):
         x = rk4_step(lambda tt, xx: plant.rhs(tt, xx, command), t + k * h, x, h)

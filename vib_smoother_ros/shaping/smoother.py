@@ -99,8 +99,8 @@ class CommandSmoother:
 
     def __init__(self, config: SmootherConfig) -> None:
         self._axes = [_Axis() for _ in AXES]
-        self._pending: deque[tuple[int, FloatArray]] = deque()
-        self._command = np.zeros(6)
+        self._pending: deque[tuple[int, tuple[float, ...]]] = deque()
+        self._command: tuple[float, ...] = (0.0,) * 6
         self._last_cmd_ns: int | None = None
         self._tick = 0
         self._latched = False
@@ -113,6 +113,7 @@ class CommandSmoother:
         self._measured_ns: list[int | None] = [None, None]
         self._now_ns = 0
         self._kernel_cache: dict[tuple[object, ...], Kernel] = {}
+        self._last_design: tuple[object, dict[int, Kernel]] = (None, {})  # per-tick memo
         self.config = config
         self._lengths = [config.cable_length_m, config.second_length_m]
         self.reconfigure(config)
@@ -120,8 +121,11 @@ class CommandSmoother:
     # ----------------------------------------------------------------------------- inputs
     def set_command(self, stamp_ns: int, command: FloatArray | list[float]) -> bool:
         """Queue an operator command (6 components); False if refused (and counted)."""
-        cmd = np.asarray(command, dtype=np.float64)
-        if cmd.shape != (6,) or not np.all(np.isfinite(cmd)):
+        try:
+            cmd = tuple(float(c) for c in command)
+        except (TypeError, ValueError):
+            cmd = ()
+        if len(cmd) != 6 or not all(math.isfinite(c) for c in cmd):
             self._counts['refused_commands'] += 1
             return False
         last = self._pending[-1][0] if self._pending else self._last_cmd_ns
@@ -129,11 +133,11 @@ class CommandSmoother:
             self._counts['refused_stamps'] += 1
             return False
         if self._latched:
-            if not (self._release_pending and not np.any(cmd)):
+            if not (self._release_pending and not any(cmd)):
                 self._counts['ignored_while_latched'] += 1
                 return False
             self._latched = self._release_pending = False
-        self._pending.append((int(stamp_ns), cmd.copy()))
+        self._pending.append((int(stamp_ns), cmd))
         return True
 
     def set_length(self, stamp_ns: int, length_m: float, *, index: int = 0) -> bool:
@@ -158,7 +162,7 @@ class CommandSmoother:
             self._latched = True
             self._release_pending = False
             self._pending.clear()
-            self._command[:] = 0.0
+            self._command = (0.0,) * 6
             for ax in self._axes:
                 ax.pipelines.clear()
                 ax.u = ax.y = ax.dt_integral = ax.pending = 0.0
@@ -172,7 +176,11 @@ class CommandSmoother:
             raise ValueError(msg)
         self.config = config
         self._kernel_cache.clear()
+        self._last_design = (None, {})
         self._ring = self._longest_support(config)
+        dt = 1.0 / config.rate_hz
+        self._limits = [(config.deadband[i], config.max_velocity[i],
+                         config.max_acceleration[i] * dt) for i in range(6)]
         for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
             if self._measured[k] is None:  # the parameter stands in until a measurement arrives
                 self._lengths[k] = configured
@@ -187,61 +195,76 @@ class CommandSmoother:
             self._last_cmd_ns, self._command = self._pending.popleft()
         self._timed_out = self._last_cmd_ns is None or (
             now_ns - self._last_cmd_ns > cfg.command_timeout_s * _NS)
-        out = np.zeros(6)
         if self._latched:
-            return out
+            return np.zeros(6)
         self._slew_lengths(dt)
         kernels = self._kernels()
         t = self._tick
+        timed_out = self._timed_out
+        out = [0.0] * 6
         for i, ax in enumerate(self._axes):
-            target = 0.0 if self._timed_out else float(self._command[i])
-            if abs(target) <= cfg.deadband[i]:
+            deadband, vmax, amax = self._limits[i]
+            target = 0.0 if timed_out else self._command[i]
+            if -deadband <= target <= deadband:
                 target = 0.0
-            vmax, amax = cfg.max_velocity[i], cfg.max_acceleration[i] * dt
-            clamped = min(max(target, -vmax), vmax)
-            want = clamped - ax.u
-            step = min(max(want, -amax), amax)
-            self._limiting[i] = clamped != target or step != want
-            d = step
-            ax.u = clamped if step == want else ax.u + step  # exact once the slew has arrived
             kernel = kernels.get(i)
+            if target == 0.0 and ax.u == 0.0 and ax.y == 0.0 and ax.pending == 0.0 and (
+                    not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t))):
+                # at rest and staying there: nothing to scatter (the common case for most axes)
+                self._limiting[i] = False
+                if kernel is not None and kernel is not ax.kernel:
+                    self._retune(ax, kernel, 0.0)
+                elif kernel is None and ax.kernel is not None:
+                    ax.pipelines.clear()
+                    ax.kernel = None
+                    ax.delay = 0.0
+                continue
+            clamped = vmax if target > vmax else -vmax if target < -vmax else target
+            want = clamped - ax.u
+            step = amax if want > amax else -amax if want < -amax else want
+            self._limiting[i] = clamped != target or step != want
+            ax.u = clamped if step == want else ax.u + step  # exact once the slew has arrived
             if kernel is None:  # pass-through or bypass: limits only
                 ax.pipelines.clear()
                 ax.kernel = None
                 ax.delay = ax.pending = 0.0
-                ax.y += min(max(ax.u - ax.y, -amax), amax)
+                gap = ax.u - ax.y
+                ax.y += amax if gap > amax else -amax if gap < -amax else gap
             else:
-                d += self._retune(ax, kernel, d)
-                dy = 0.0
-                for p in ax.pipelines:
-                    dy += p.step(t, d if p is ax.pipelines[-1] else 0.0)
-                # Kernels in flight that differ (a retune that shortens the kernel while the
-                # input changes, a shaper switch) can momentarily add up to more than one:
-                # increments spread by a kernel shrinking at rho ticks per tick pile up by
-                # 1/(1 - rho).  Hold the output to 1.1 x the limit and deliver the rest later.
-                lim = OUTPUT_SLEW_MARGIN * amax
-                ax.pending += dy
-                move = min(max(ax.pending, -lim), lim)
-                if move != ax.pending:
-                    self._counts['output_slewed'] += 1
-                ax.y += move
-                ax.pending -= move
-                if len(ax.pipelines) > 1:  # retired kernels leave once they have drained
-                    ax.pipelines[:-1] = [p for p in ax.pipelines[:-1] if not p.idle(t)]
-                if (d == 0.0 and ax.pipelines[-1].idle(t) and len(ax.pipelines) == 1
-                        and abs(ax.u - ax.y) <= lim):
-                    ax.y = ax.u  # drained: the output equals the held input exactly
-                    ax.pending = 0.0
-                    for p in ax.pipelines:
-                        p.settle()
-                    del ax.pipelines[:-1]
+                self._shape(ax, kernel, step, t, amax)
             if abs(ax.y) > vmax:  # cannot happen with non-negative unity-gain kernels; guard
                 self._counts['output_clamped'] += 1
                 ax.y = math.copysign(vmax, ax.y)
             ax.dt_integral += (ax.y - ax.u) * dt
             out[i] = ax.y
         self._tick += 1
-        return out
+        return np.array(out)
+
+    def _shape(self, ax: _Axis, kernel: Kernel, d: float, t: int, amax: float) -> None:
+        """Scatter this tick's increment ``d`` and move the output by what is due."""
+        d += self._retune(ax, kernel, d)
+        pipelines = ax.pipelines
+        last = pipelines[-1]
+        dy = last.step(t, d)
+        for p in pipelines[:-1]:
+            dy += p.step(t, 0.0)
+        # Kernels in flight that differ (a retune that shortens the kernel while the input
+        # changes, a shaper switch) can momentarily add up to more than one: increments spread
+        # by a kernel shrinking at rho ticks per tick pile up by 1/(1 - rho).  Hold the output
+        # to 1.1 x the acceleration limit and deliver the rest later.
+        lim = OUTPUT_SLEW_MARGIN * amax
+        ax.pending += dy
+        move = lim if ax.pending > lim else -lim if ax.pending < -lim else ax.pending
+        if move != ax.pending:
+            self._counts['output_slewed'] += 1
+        ax.y += move
+        ax.pending -= move
+        if len(pipelines) > 1:  # retired kernels leave once they have drained
+            pipelines[:-1] = [p for p in pipelines[:-1] if not p.idle(t)]
+        if d == 0.0 and len(pipelines) == 1 and last.idle(t) and abs(ax.u - ax.y) <= lim:
+            ax.y = ax.u  # drained: the output equals the held input exactly
+            ax.pending = 0.0
+            last.settle()
 
     def _retune(self, ax: _Axis, kernel: Kernel, d: float) -> float:
         """Make ``kernel`` the one in force; returns an extra increment to push (mode switch).
@@ -281,6 +304,9 @@ class CommandSmoother:
         robust = self._stale()
         length = self._lengths[0]
         second = self._lengths[1]
+        state = (length, second, robust)
+        if state == self._last_design[0]:
+            return self._last_design[1]
         kernels: dict[int, Kernel] = {}
         for axis, shaper in zip(cfg.shaped, cfg.axis_shapers, strict=True):
             key = (shaper, length, second, robust)
@@ -294,6 +320,7 @@ class CommandSmoother:
         if cfg.synchronize_axes and len(set(map(id, kernels.values()))) > 1:
             longest = max(kernels.values(), key=lambda k: k.duration_s)
             kernels = dict.fromkeys(kernels, longest)
+        self._last_design = (state, kernels)
         return kernels
 
     def _longest_support(self, cfg: SmootherConfig) -> int:

@@ -1,0 +1,172 @@
+"""Swing table: residual swing per filter, plant, profile and length error, in one run.
+
+Every filter runs in the same closed loop (engine + plant, :mod:`vib_smoother_ros.plants`),
+tuned from the plant's own modes at the design length; the plant's actual cable is the design
+length x 0.75, 1 or 1.25.  The baseline a crane integrator would otherwise pick is a trapezoidal
+acceleration ramp (a velocity smoother like nav2's); each shaper's row also gives the residual of a
+ramp with the same added delay.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vib_smoother_ros.plants.base import modes
+from vib_smoother_ros.plants.closed_loop import run_closed_loop
+from vib_smoother_ros.plants.metrics import move_metrics
+from vib_smoother_ros.plants.registry import make_plant
+from vib_smoother_ros.shaping.config import SmootherConfig
+from vib_smoother_ros.shaping.smoother import CommandSmoother
+
+RATE = 25.0
+STEP = 0.02
+FILTERS = ['zv', 'zvd', 'ei', 'mei', 'one-piece', 'two-piece', 'three-piece', 'four-piece']
+
+
+@dataclass(frozen=True)
+class Case:
+    """A plant at its design length and the axis and speed of the moves."""
+
+    label: str
+    plant: str
+    params: dict[str, float]
+    axis: int
+    speed: float
+    axes: tuple[str, ...]
+
+
+CASES = [
+    Case('bridge crane, 8 m', 'bridge_crane', {'cable_length_m': 8.0}, 0, 1.0, ('linear.x',)),
+    Case('double pendulum, 6 m + 2 m', 'double_pendulum',
+         {'cable_length_m': 6.0, 'rigging_length_m': 2.0, 'hook_mass_kg': 100.0,
+          'payload_mass_kg': 500.0}, 0, 1.0, ('linear.x',)),
+    Case('tower crane slew, 12 m', 'tower_crane', {'cable_length_m': 12.0}, 5, 0.1,
+         ('angular.z',)),
+    Case('quadrotor slung load, 1 m', 'quadrotor_slung_load', {'cable_length_m': 1.0}, 0, 2.0,
+         ('linear.x',)),
+]
+
+
+def profile(kind: str, axis: int, speed: float, rest_s: float) -> np.ndarray:
+    """Operator commands at RATE: a full-speed move, or four inching pulses."""
+    if kind == 'full':
+        segs = [(0.0, 12.0, speed)]
+    else:
+        segs = [(4.0 * i, 4.0 * i + 1.0, 0.3 * speed) for i in range(4)]
+    end = segs[-1][1] + rest_s
+    t = np.arange(int(end * RATE)) / RATE
+    cmd = np.zeros((t.size, 6))
+    for a, b, v in segs:
+        cmd[(t >= a) & (t < b), axis] = v
+    return cmd
+
+
+def _run(case: Case, actual_scale: float, shaper: str, f_design: float, kind: str, *,
+         accel: float = 50.0, extra: dict[str, object] | None = None,
+         feed_length: bool = False, cmd: np.ndarray | None = None) -> dict[str, float]:
+    params = dict(case.params)
+    params['cable_length_m'] = case.params['cable_length_m'] * actual_scale
+    plant = make_plant(case.plant, params)
+    values: dict[str, object] = {
+        'shaper': shaper, 'tuning': 'frequency', 'frequency_hz': f_design, 'rate_hz': RATE,
+        'axes': list(case.axes), 'max_velocity': [5.0] * 6, 'max_acceleration': [accel] * 6,
+        'command_timeout_s': 1.0, 'min_length_m': 0.2, 'max_length_m': 60.0,
+        'length_timeout_s': 0.0, 'max_length_rate_mps': 5.0}
+    values.update(extra or {})
+    eng = CommandSmoother(SmootherConfig.from_mapping(values))
+    rest = 30.0
+    cmd = profile(kind, case.axis, case.speed, rest) if cmd is None else cmd
+    tr = run_closed_loop(plant, eng, cmd, feed_length=feed_length, max_step_s=STEP)
+    m = move_metrics(tr.t, tr.swing, tr.command[:, case.axis])
+    op_end = np.flatnonzero(cmd[:, case.axis] != 0.0)[-1] / RATE
+    drive_end = np.flatnonzero(np.abs(tr.command[:, case.axis]) > 1e-9)[-1] / RATE
+    return {'residual': m.residual_swing, 'peak': m.peak_swing, 'move_s': m.move_time_s,
+            'delay_s': drive_end - op_end, 'trace': tr, 'plant': plant}
+
+
+def swing_table(quick: bool = False) -> list[dict[str, object]]:
+    """Rows: case, profile, length scale, filter, metrics, same-delay ramp residual."""
+    rows: list[dict[str, object]] = []
+    cases = CASES[:1] if quick else CASES
+    filters = [*FILTERS[:2], 'two-piece'] if quick else FILTERS
+    for case in cases:
+        f1 = modes(make_plant(case.plant, case.params))[0][0]
+        for kind, scales in (('full', (0.75, 1.0, 1.25)), ('inching', (1.0,))):
+            for scale in (scales[:1] if quick else scales):
+                raw = _run(case, scale, 'none', f1, kind)
+                rows.append(_row(case, kind, scale, 'unshaped', raw, raw, None))
+                for name in filters:
+                    r = _run(case, scale, name, f1, kind)
+                    ramp = None
+                    if kind == 'full' and r['delay_s'] > 0.0:
+                        accel = case.speed / r['delay_s']
+                        ramp = _run(case, scale, 'none', f1, kind, accel=accel)['residual']
+                    rows.append(_row(case, kind, scale, name, r, raw, ramp))
+    return rows
+
+
+def _row(case: Case, kind: str, scale: float, name: str, r: dict[str, float],
+         raw: dict[str, float], ramp: float | None) -> dict[str, object]:
+    removed = 1.0 - r['residual'] / raw['residual'] if raw['residual'] > 0 else 0.0
+    per_s = removed / r['delay_s'] if r['delay_s'] > 1e-9 else float('nan')
+    return {'case': case.label, 'profile': kind, 'length_scale': scale, 'filter': name,
+            'residual': r['residual'], 'peak': r['peak'], 'move_s': r['move_s'],
+            'delay_s': r['delay_s'], 'removed': removed, 'removed_per_s': per_s,
+            'ramp_residual': ramp}
+
+
+def double_pendulum_modes(quick: bool = False) -> list[dict[str, object]]:
+    """Two-mode forms, and the smoothers' claim: the second mode is cut without being known."""
+    case = CASES[1]
+    p = make_plant(case.plant, case.params)
+    (f1, _), (f2, _) = modes(p)[:2]
+    rows = []
+    mass_ratio = case.params['payload_mass_kg'] / case.params['hook_mass_kg']
+    two_mode = {'tuning': 'double_pendulum', 'cable_length_m': case.params['cable_length_m'],
+                'second_length_m': case.params['rigging_length_m'], 'mass_ratio': mass_ratio}
+    variants = [('unshaped', 'none', {}), ('zv at mode 1', 'zv', {}),
+                ('two-piece at mode 1', 'two-piece', {}), ('zv x2 (both modes)', 'zv', two_mode),
+                ('two-piece x2 (both modes)', 'two-piece', two_mode)]
+    for label, shaper, extra in variants[:3] if quick else variants:
+        r = _run(case, 1.0, shaper, f1, 'full', extra=extra)
+        tr = r['trace']
+        # second-mode content of the payload's swing relative to the hook, after the stop
+        rel = np.array([r['plant'].outputs(x)['payload_swing_x'] - r['plant'].outputs(x)
+                        ['swing_x'] for x in tr.x])
+        late = tr.t > tr.t[-1] - 20.0
+        amp2 = _amplitude_at(tr.t[late], rel[late], f2)
+        rows.append({'variant': label, 'residual': r['residual'], 'delay_s': r['delay_s'],
+                     'mode2_amplitude': amp2, 'f1_hz': f1, 'f2_hz': f2})
+    return rows
+
+
+def _amplitude_at(t: np.ndarray, y: np.ndarray, f: float) -> float:
+    """Least-squares amplitude of the component of y at frequency f [same unit as y]."""
+    w = 2 * math.pi * f
+    basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return float(math.hypot(coef[0], coef[1]))
+
+
+def hoisting(quick: bool = False) -> list[dict[str, object]]:
+    """Hoisting 12 m -> 6 m while travelling: live retune against a kernel frozen at 12 m."""
+    case = Case('bridge crane, hoisting 12 m -> 6 m', 'bridge_crane', {'cable_length_m': 12.0},
+                0, 1.0, ('linear.x',))
+    t = np.arange(int(45.0 * RATE)) / RATE
+    cmd = np.zeros((t.size, 6))
+    cmd[t < 14.0, 0] = 1.0
+    cmd[(t >= 2.0) & (t < 14.0), 2] = 0.5  # hoist up 0.5 m/s for 12 s
+    rows = []
+    from vib_smoother_ros.shaping.tuning import pendulum_hz
+
+    f12 = pendulum_hz(length_m=12.0)
+    for shaper in (['two-piece'] if quick else ['zv', 'two-piece', 'three-piece']):
+        for label, feed in (('live retune', True), ('frozen at 12 m', False)):
+            r = _run(case, 1.0, shaper, f12, 'full', feed_length=feed, cmd=cmd,
+                     extra={'tuning': 'pendulum', 'cable_length_m': 12.0})
+            rows.append({'filter': shaper, 'variant': label, 'residual': r['residual'],
+                         'delay_s': r['delay_s']})
+    return rows
