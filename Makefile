@@ -23,10 +23,11 @@ demo: venv
 	$(PY) -m vib_smoother_ros.nodes.demo
 
 test: venv lint
+	-$(VENV)/bin/fastdds shm clean >/dev/null 2>&1
 	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 test
 
 lint: venv
-	$(VENV)/bin/ruff check vib_smoother_ros test setup.py
+	$(VENV)/bin/ruff check vib_smoother_ros test bench launch setup.py
 
 bench: venv
 	$(PY) -m bench.run

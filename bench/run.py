@@ -80,14 +80,19 @@ def tick_cost(length_m: float, rate_hz: float, ticks: int, reps: int) -> dict[st
             'engine_us': 1e6 * float(np.median(eng_t)), 'dense_us': 1e6 * float(np.median(base_t))}
 
 
-def offline_hour(seconds: float) -> dict[str, float]:
-    """Throughput of the engine alone over a recorded operator log at 100 Hz."""
-    rate = 100.0
-    n = int(seconds * rate)
-    rng = np.random.default_rng(2)
+def operator_log(seconds: float, seed: int) -> np.ndarray:
+    """A 100 Hz trolley command: random levels held 0.5-8 s, 30 % of them pauses."""
+    n = int(seconds * 100.0)
+    rng = np.random.default_rng(seed)
     segments = rng.integers(50, 800, n // 50 + 1)
     levels = rng.uniform(-1, 1, segments.size) * (rng.random(segments.size) > 0.3)
-    x = np.repeat(levels, segments)[:n]
+    return np.repeat(levels, segments)[:n]
+
+
+def offline_hour(seconds: float) -> dict[str, float]:
+    """Throughput of the engine alone over a recorded operator log at 100 Hz."""
+    x = operator_log(seconds, seed=2)
+    n = x.size
     eng = CommandSmoother(SmootherConfig.from_mapping({'cable_length_m': 8.0}))
     t0 = time.perf_counter()
     for k in range(n):
@@ -103,13 +108,9 @@ def replay_speed(seconds: float) -> dict[str, float]:
     from vib_smoother_ros.plants.closed_loop import run_closed_loop
     from vib_smoother_ros.plants.registry import make_plant
 
-    rate = 100.0
-    n = int(seconds * rate)
-    rng = np.random.default_rng(4)
-    segments = rng.integers(50, 800, n // 50 + 1)
-    levels = rng.uniform(-1, 1, segments.size) * (rng.random(segments.size) > 0.3)
-    cmd = np.zeros((n, 6))
-    cmd[:, 0] = np.repeat(levels, segments)[:n]
+    x = operator_log(seconds, seed=4)
+    cmd = np.zeros((x.size, 6))
+    cmd[:, 0] = x
     eng = CommandSmoother(SmootherConfig.from_mapping({'cable_length_m': 8.0}))
     plant = make_plant('bridge_crane', {'cable_length_m': 8.0})
     t0 = time.perf_counter()

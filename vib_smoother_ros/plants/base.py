@@ -70,6 +70,14 @@ class Plant(Protocol):
         ...
 
 
+def require_positive(params: object, names: tuple[str, ...]) -> None:
+    """Raise ValueError naming the first of ``names`` that is not a positive finite number."""
+    for name in names:
+        v = getattr(params, name)
+        if not (math.isfinite(v) and v > 0.0):
+            raise ValueError(f'{name} must be positive, got {v}')
+
+
 def rk4_step(f: Callable[[float, FloatArray], FloatArray], t: float, x: FloatArray, h: float
              ) -> FloatArray:
     """One classical Runge-Kutta step of size ``h`` [s] (local error O(h^5))."""

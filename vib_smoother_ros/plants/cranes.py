@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vib_smoother_ros.plants.base import G, VelocityDrive
+from vib_smoother_ros.plants.base import G, VelocityDrive, require_positive
 from vib_smoother_ros.plants.particles import Cable, accelerations
 
 if TYPE_CHECKING:
@@ -46,11 +46,8 @@ class LoadParams:
     planar: bool = False  # motion in the x-z plane only (y commands ignored)
 
     def __post_init__(self) -> None:
-        for name in ('cable_length_m', 'hook_mass_kg', 'payload_mass_kg', 'min_cable_m',
-                     'gust_period_s'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f'{name} must be positive, got {v}')
+        require_positive(self, ('cable_length_m', 'hook_mass_kg', 'payload_mass_kg',
+                                'min_cable_m', 'gust_period_s'))
         if self.rigging_length_m < 0.0 or self.damping_per_s < 0.0:
             raise ValueError('rigging_length_m and damping_per_s must be >= 0')
 
@@ -266,12 +263,9 @@ class QuadrotorParams:
     planar: bool = False
 
     def __post_init__(self) -> None:
-        for name in ('vehicle_mass_kg', 'load_mass_kg', 'cable_length_m',
-                     'attitude_time_constant_s', 'velocity_time_constant_s', 'max_tilt_rad',
-                     'max_thrust_n'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f'{name} must be positive, got {v}')
+        require_positive(self, ('vehicle_mass_kg', 'load_mass_kg', 'cable_length_m',
+                                'attitude_time_constant_s', 'velocity_time_constant_s',
+                                'max_tilt_rad', 'max_thrust_n'))
 
 
 class QuadrotorSlungLoad:

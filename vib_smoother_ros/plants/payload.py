@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vib_smoother_ros.plants.base import G, VelocityDrive
+from vib_smoother_ros.plants.base import G, VelocityDrive, require_positive
 
 if TYPE_CHECKING:
     from vib_smoother_ros.shaping.kernels import FloatArray
@@ -43,11 +43,8 @@ class BeamParams:
     beam_length_m: float = 3.0
 
     def __post_init__(self) -> None:
-        for name in ('cable_length_m', 'hook_mass_kg', 'payload_mass_kg', 'rigging_length_m',
-                     'beam_length_m'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f'{name} must be positive, got {v}')
+        require_positive(self, ('cable_length_m', 'hook_mass_kg', 'payload_mass_kg',
+                                'rigging_length_m', 'beam_length_m'))
         if self.beam_length_m >= 2.0 * self.rigging_length_m:
             raise ValueError('beam_length_m must be shorter than twice rigging_length_m')
 
