@@ -23,7 +23,7 @@ from vib_smoother_ros.shaping.smoother import CommandSmoother
 
 RATE = 25.0
 STEP = 0.02
-FILTERS = ['zv', 'zvd', 'ei', 'mei', 'one-piece', 'two-piece', 'three-piece', 'four-piece']
+FILTERS = ['zv', 'zvd', 'mzv', 'ei', 'mei', 'one-piece', 'two-piece', 'three-piece', 'four-piece']
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ def swing_table(quick: bool = False) -> list[dict[str, object]]:
     filters = [*FILTERS[:2], 'two-piece'] if quick else FILTERS
     for case in cases:
         f1 = modes(make_plant(case.plant, case.params))[0][0]
-        for kind, scales in (('full', (0.75, 1.0, 1.25)), ('inching', (1.0,))):
+        for kind, scales in (('full', (0.75, 1.0, 1.25)), ('inching', (0.75, 1.0, 1.25))):
             for scale in (scales[:1] if quick else scales):
                 raw = _run(case, scale, 'none', f1, kind)
                 rows.append(_row(case, kind, scale, 'unshaped', raw, raw, None))

@@ -24,6 +24,8 @@ smoother:
     axis_shapers: ""
     # frequency source: pendulum (sqrt(g/L)), frequency, double_pendulum (both modes), slung_load, duffing (pendulum|frequency|double_pendulum|slung_load|duffing)
     tuning: "frequency"
+    # per-axis tuning overrides, e.g. "angular.z=frequency:2.5" (TUNING[:HZ], HZ for frequency and duffing); "" for none
+    axis_tuning: ""
     # design frequency when tuning is frequency or duffing [Hz] [0.01, 100.0]
     frequency_hz: 5.0
     # cable length used until a cable_length measurement arrives (and the hook cable of a double pendulum) [m] [0.05, 500.0]

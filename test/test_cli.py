@@ -169,3 +169,20 @@ def test_simulate_bad_names_list_the_valid_ones(tmp_path, extra, word):
     assert proc.returncode == 2
     assert word in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize('plant', ['bridge_crane', 'double_pendulum', 'distributed_payload',
+                                   'tower_crane', 'quadrotor_slung_load', 'flexible_link'])
+def test_simulate_runs_every_plant(tmp_path, plant):
+    """Every plant of the registry runs from the command line and moves."""
+    import numpy as np
+
+    src = tmp_path / 'cmd.csv'
+    src.write_text('t,linear.x,angular.z\n' + '\n'.join(
+        f'{k * 0.05:.2f},{0.3 if k < 40 else 0.0},{0.1 if k < 40 else 0.0}'
+        for k in range(120)) + '\n')
+    out = tmp_path / 'state.csv'
+    run('simulate', plant, '--input', str(src), '--output', str(out))
+    data = np.genfromtxt(out, delimiter=',', names=True)
+    assert np.all(np.isfinite(data['swing']))
+    assert data['swing'].max() > 0.0

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Final
 
 AXES: Final = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'angular.z')
-SHAPER_NAMES: Final = ('none', 'zv', 'zvd', 'ei', 'mei', 'two-hump-ei', 'three-hump-ei',
+SHAPER_NAMES: Final = ('none', 'zv', 'zvd', 'mzv', 'ei', 'mei', 'two-hump-ei', 'three-hump-ei',
                        'one-piece', 'two-piece', 'three-piece', 'four-piece')
 TUNINGS: Final = ('pendulum', 'frequency', 'double_pendulum', 'slung_load', 'duffing')
 MODES: Final = ('shaping', 'bypass')
@@ -52,6 +52,8 @@ SPECS: Final[tuple[ParamSpec, ...]] = (
               'per-axis shaper overrides, e.g. "angular.z=zv,linear.x=three-piece"; "" for none'),
     ParamSpec('tuning', 'pendulum', 'frequency source: pendulum (sqrt(g/L)), frequency, '
               'double_pendulum (both modes), slung_load, duffing', choices=TUNINGS),
+    ParamSpec('axis_tuning', '', 'per-axis tuning overrides, e.g. "angular.z=frequency:2.5" '
+              '(TUNING[:HZ], HZ for frequency and duffing); "" for none'),
     ParamSpec('frequency_hz', 0.5, 'design frequency when tuning is frequency or duffing [Hz]',
               0.01, 100.0),
     ParamSpec('cable_length_m', 5.0, 'cable length used until a cable_length measurement arrives '

@@ -12,6 +12,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from vib_smoother_ros.bags.io import decode, read_messages
 from vib_smoother_ros.bags.replay import replay
+from vib_smoother_ros.bags.report import report
 from vib_smoother_ros.bags.scenarios import CMD_HZ, Scenario, _constant_length, _profile, write_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,6 +52,9 @@ def test_play_every_fixture_live_lossless_and_record(bag, procs, ros_env, tmp_pa
         decoded = list(make_reader(fh, decoder_factories=[DecoderFactory()])
                        .iter_decoded_messages())
     assert len(decoded) == len(msgs)
+    rep = report(out).summary  # the live recording reports like an offline one
+    assert rep['moves'] >= 1
+    assert all(np.isfinite(m['residual_swing']) for m in rep['runs']['/']['moves'])
 
 
 @pytest.mark.ros

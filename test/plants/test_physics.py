@@ -238,3 +238,39 @@ def test_unknown_plant_and_parameter_errors_list_the_valid_ones():
         make_plant('bridge_crane', {'cable_lenght_m': 3.0})
     with pytest.raises(ValueError, match='positive'):
         make_plant('bridge_crane', {'cable_length_m': -3.0})
+
+
+def test_coupled_duffing_modes_shift_with_both_amplitudes():
+    """Two coupled Duffing modes: mode 1's frequency rises with its own and mode 2's amplitude as
+    Omega1 = w1 + eps (3 eta11 a1^2 + 2 eta12 a2^2)/(8 w1) (theory.md 2.7)."""
+    from vib_smoother_ros.plants.base import VelocityDrive
+    from vib_smoother_ros.plants.link import FlexibleLink, LinkParams
+
+    w1, w2 = 2 * math.pi * 1.0, 2 * math.pi * 7.0
+    eta = (w1**2, w1**2, 0.0, 0.0, 0.0, 0.0, w2**2, w2**2)
+    link = FlexibleLink(LinkParams(model='coupled_duffing', frequency_hz=1.0, frequency2_hz=7.0,
+                                   damping_ratio=0.0, damping2_ratio=0.0, epsilon=0.1, eta=eta),
+                        VelocityDrive())
+
+    def measured(a1, a2):
+        x = link.initial_state()
+        x[2], x[4] = a1, a2
+        tr = free_run(link, x, 30.0, rate=1000.0)
+        return frequency_from_crossings(tr.t, tr.x[:, 2])
+
+    f_self = measured(0.3, 0.0)
+    f_both = measured(0.3, 0.3)
+    pred_self = link.nonlinear_frequencies_hz(0.3, 0.0)[0]
+    pred_both = link.nonlinear_frequencies_hz(0.3, 0.3)[0]
+    assert f_both > f_self > 1.0  # the other mode's amplitude stiffens mode 1 further
+    assert_allclose(f_self - 1.0, pred_self - 1.0, rtol=0.1)
+    assert_allclose(f_both - 1.0, pred_both - 1.0, rtol=0.15)
+
+
+def test_constant_wind_deflects_the_load_by_atan_f_over_mg():
+    """A steady wind force F on the payload tilts the cable to atan(F / (m g))."""
+    plant = make_plant('bridge_crane', {'cable_length_m': 5.0, 'payload_mass_kg': 500.0,
+                                        'wind_force_x_n': 500.0, 'damping_per_s': 0.5})
+    tr = free_run(plant, plant.initial_state(), 60.0)
+    angle = np.mean([plant.swing_angles(x)[0] for x in tr.x[-500:]])
+    assert_allclose(angle, math.atan(500.0 / (500.0 * G)), rtol=1e-3)

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from vib_smoother_ros.shaping import designs as d
@@ -9,7 +11,7 @@ from vib_smoother_ros.shaping.analysis import damping_curve, insensitivity_band
 from vib_smoother_ros.shaping.kernels import ShaperDesignError, convolve, residual_vibration
 
 ALL = [t.value for t in d.ShaperType if t is not d.ShaperType.NONE]
-ZERO_AT_DESIGN = ['zv', 'zvd', 'two-hump-ei', 'one-piece', 'two-piece', 'four-piece']
+ZERO_AT_DESIGN = ['zv', 'zvd', 'mzv', 'two-hump-ei', 'one-piece', 'two-piece', 'four-piece']
 VTOL_AT_DESIGN = ['ei', 'three-piece']
 DAMPINGS = [0.0, 0.05, 0.1, 0.2]
 
@@ -93,7 +95,7 @@ def test_vtol_at_design(name, z):
 
 
 @pytest.mark.parametrize(('name', 'periods'), [
-    ('zv', 0.5), ('zvd', 1.0), ('ei', 1.0), ('one-piece', 1.0), ('two-piece', 2.0),
+    ('zv', 0.5), ('zvd', 1.0), ('mzv', 0.75), ('ei', 1.0), ('one-piece', 1.0), ('two-piece', 2.0),
     ('four-piece', 2.0), ('two-hump-ei', 1.5), ('three-hump-ei', 2.0)])
 @pytest.mark.parametrize('z', DAMPINGS)
 def test_durations_in_damped_periods(name, periods, z):
@@ -230,3 +232,21 @@ def test_unknown_shaper_lists_valid_names():
     """An unknown name lists the valid ones."""
     with pytest.raises(ShaperDesignError, match='two-piece'):
         d.design('zq', frequency_hz=1.0)
+
+
+def test_mzv_matches_klippers_definition():
+    """MZV: amplitudes [1 - 1/sqrt2, (sqrt2 - 1) K, (1 - 1/sqrt2) K^2] at [0, 3/8, 3/4] T_d."""
+    z = 0.1
+    k = np.exp(-0.75 * z * np.pi / np.sqrt(1 - z * z))
+    a1 = 1 - 1 / np.sqrt(2)
+    amps = np.array([a1, (np.sqrt(2) - 1) * k, a1 * k * k])
+    kernel = d.mzv(frequency_hz=2.0, damping_ratio=z)
+    t_d = d.damped_period_s(frequency_hz=2.0, damping_ratio=z)
+    assert_allclose([a for _, a in kernel.impulses()], amps / amps.sum())
+    assert_allclose([t for t, _ in kernel.impulses()], [0, 0.375 * t_d, 0.75 * t_d])
+
+
+@given(st.sampled_from(ZERO_AT_DESIGN), st.floats(0.05, 20.0), st.floats(0.0, 0.3))
+def test_continuous_zero_at_design_for_any_frequency_and_damping(name, f, z):
+    """Continuous V at the design point < 1e-9 over f in [0.05, 20] Hz and zeta in [0, 0.3]."""
+    assert v_at(d.design(name, frequency_hz=f, damping_ratio=z), 1.0) < 1e-9

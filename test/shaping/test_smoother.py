@@ -14,7 +14,7 @@ from vib_smoother_ros.shaping.config import ConfigError, SmootherConfig
 from vib_smoother_ros.shaping.discretize import fir_taps
 from vib_smoother_ros.shaping.smoother import CommandSmoother
 
-SHAPERS = ['zv', 'zvd', 'ei', 'mei', 'two-hump-ei', 'one-piece', 'two-piece', 'three-piece',
+SHAPERS = ['zv', 'zvd', 'mzv', 'ei', 'mei', 'two-hump-ei', 'one-piece', 'two-piece', 'three-piece',
            'four-piece']
 FAST = {'max_acceleration': [1000.0] * 6, 'max_velocity': [10.0] * 6}
 
@@ -286,3 +286,30 @@ def test_hoisting_while_travelling_beats_a_frozen_kernel():
     r_live = residual_swing_hoisting(y_live, lengths, rate)
     r_frozen = residual_swing_hoisting(y_frozen, lengths, rate)
     assert r_live < 0.5 * r_frozen
+
+
+def test_axis_tuning_overrides_per_axis():
+    """axis_tuning: a flexible joint on its own fixed mode beside a pendulum-tuned trolley."""
+    eng = make(axes=['linear.x', 'angular.z'], cable_length_m=4.0,
+               axis_tuning='angular.z=frequency:2.5', axis_shapers='angular.z=zvd',
+               synchronize_axes=False, length_timeout_s=0.5)
+    run(eng, [[0.2, 0, 0, 0, 0, 0.2]] * 10)
+    axes = {a.axis: a for a in eng.status().axes}
+    assert axes['angular.z'].frequency_hz == 2.5
+    assert axes['angular.z'].shaper == 'zvd'
+    assert_allclose(axes['linear.x'].frequency_hz, math.sqrt(9.81 / 4.0) / (2 * math.pi))
+    eng.set_length(0, 4.0)
+    run(eng, [[0.2, 0, 0, 0, 0, 0.2]] * 100, start=10)  # the length stream goes stale
+    axes = {a.axis: a for a in eng.status().axes}
+    assert axes['linear.x'].fallback
+    assert not axes['angular.z'].fallback  # a fixed-frequency axis ignores cable lengths
+    assert axes['angular.z'].frequency_hz == 2.5
+
+
+@pytest.mark.parametrize(('spec', 'word'), [('angular.z=frequency:abc', 'frequency'),
+                                            ('linear.q=pendulum', 'AXIS'),
+                                            ('linear.x=bogus', 'axis_tuning')])
+def test_axis_tuning_errors(spec, word):
+    """Malformed axis_tuning entries are configuration errors naming the problem."""
+    with pytest.raises(ConfigError, match=word):
+        SmootherConfig.from_mapping({'axis_tuning': spec})

@@ -20,6 +20,9 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
 
 
+LENGTH_TUNINGS = frozenset({'pendulum', 'double_pendulum', 'slung_load'})  # follow cable_length
+
+
 class ConfigError(ValueError):
     """A configuration value is invalid; the message names the parameter and its value."""
 
@@ -58,6 +61,7 @@ class SmootherConfig:
     rate_hz: float
     shaped: tuple[int, ...]  # indices into AXES
     axis_shapers: tuple[str, ...]  # one per entry of shaped
+    axis_tunings: tuple[tuple[str, float], ...]  # (tuning, frequency_hz), one per entry of shaped
     tuning: str
     frequency_hz: float
     cable_length_m: float
@@ -107,6 +111,24 @@ class SmootherConfig:
                 raise ConfigError(f'axis_shapers entry {item!r} must be AXIS=SHAPER with AXIS '
                                   f'one of the shaped axes {list(axes)}')
             per_axis[axis] = _choice('axis_shapers', name, SHAPER_NAMES)
+        tuning = _choice('tuning', v['tuning'], TUNINGS)
+        frequency = _number('frequency_hz', v['frequency_hz'])
+        tunings = dict.fromkeys(axes, (tuning, frequency))
+        spec = v['axis_tuning']
+        if not isinstance(spec, str):
+            raise ConfigError(f'axis_tuning must be a string like "angular.z=frequency:2.5", '
+                              f'got {spec!r}')
+        for item in filter(None, (x.strip() for x in spec.split(','))):
+            axis, sep, rest = (x.strip() for x in item.partition('='))
+            name, colon, hz = (x.strip() for x in rest.partition(':'))
+            if not sep or axis not in tunings:
+                raise ConfigError(f'axis_tuning entry {item!r} must be AXIS=TUNING[:HZ] with '
+                                  f'AXIS one of the shaped axes {list(axes)}')
+            try:
+                f_axis = _number('frequency_hz', float(hz)) if colon else frequency
+            except ValueError:
+                raise ConfigError(f'axis_tuning entry {item!r}: {hz!r} is not a frequency') from None
+            tunings[axis] = (_choice('axis_tuning', name, TUNINGS), f_axis)
         deriv = v['derivatives']
         if isinstance(deriv, bool) or not isinstance(deriv, int) or not 1 <= deriv <= 8:
             raise ConfigError(f'derivatives must be an integer in [1, 8], got {deriv!r}')
@@ -119,8 +141,7 @@ class SmootherConfig:
             rate_hz=_number('rate_hz', v['rate_hz']),
             shaped=tuple(AXES.index(str(a)) for a in axes),
             axis_shapers=tuple(per_axis[a] for a in axes),
-            tuning=_choice('tuning', v['tuning'], TUNINGS),
-            frequency_hz=_number('frequency_hz', v['frequency_hz']),
+            axis_tunings=tuple(tunings[a] for a in axes), tuning=tuning, frequency_hz=frequency,
             cable_length_m=_number('cable_length_m', v['cable_length_m']),
             second_length_m=_number('second_length_m', v['second_length_m']),
             mass_ratio=_number('mass_ratio', v['mass_ratio']),
@@ -145,28 +166,33 @@ class SmootherConfig:
         if self.min_length_m >= self.max_length_m:
             raise ConfigError(f'min_length_m ({self.min_length_m}) must be below max_length_m '
                               f'({self.max_length_m})')
-        if self.tuning == 'double_pendulum' and self.mass_ratio <= 0.0:
+        if any(t == 'double_pendulum' for t, _ in self.axis_tunings) and self.mass_ratio <= 0.0:
             raise ConfigError('mass_ratio must be > 0 for tuning double_pendulum')
         # every admissible design must exist and fit the tick rate: try the extremes now
         for length in (self.min_length_m, self.cable_length_m, self.max_length_m):
-            for shaper in set(self.axis_shapers):
+            for shaper, (tuning, f_hz) in set(zip(self.axis_shapers, self.axis_tunings,
+                                                  strict=True)):
                 try:
-                    kernel = self.design(shaper, length)
+                    kernel = self.design(shaper, length, tuning=tuning, frequency_hz=f_hz)
                 except (ShaperDesignError, ValueError) as err:
                     raise ConfigError(f'{shaper} cannot be designed at {length} m: {err}') from None
-                f_top = kernel.frequency_hz * (2.0 if self.tuning == 'double_pendulum' else 1.0)
+                f_top = kernel.frequency_hz * (2.0 if tuning == 'double_pendulum' else 1.0)
                 if kernel.name != 'none' and f_top > self.rate_hz / 4.0:
                     raise ConfigError(f'rate_hz = {self.rate_hz} is too low for a {f_top:.3g} Hz '
                                       'mode: use at least 4 samples per period (20 advised)')
 
     def design(self, shaper: str, length_m: float, second_length_m: float | None = None,
-               *, robust: bool = False) -> Kernel:
+               *, robust: bool = False, tuning: str | None = None,
+               frequency_hz: float | None = None) -> Kernel:
         """The kernel for one axis at the given cable length(s) [m].
 
-        ``robust`` gives the stale-length fallback: a two-piece smoother at ``max_length_m``, the
-        lowest frequency of the range, which keeps V below 4.72 % for every shorter cable
-        (theory.md 4.5.1).
+        ``tuning`` and ``frequency_hz`` default to the configuration's (an axis may override them
+        with ``axis_tuning``).  ``robust`` gives the stale-length fallback: a two-piece smoother at
+        ``max_length_m``, the lowest frequency of the range, which keeps V below 4.72 % for every
+        shorter cable (theory.md 4.5.1).
         """
+        tuning = tuning or self.tuning
+        f_hz = self.frequency_hz if frequency_hz is None else frequency_hz
         if robust:
             return designs.two_piece(frequency_hz=pendulum_hz(
                 length_m=self.max_length_m, rigging_offset_m=self.rigging_offset_m),
@@ -175,17 +201,17 @@ class SmootherConfig:
             return designs.identity()
         kw = {'damping_ratio': self.damping_ratio, 'v_tol': self.vtol,
               'derivatives': self.derivatives}
-        if self.tuning == 'frequency':
-            return designs.design(shaper, frequency_hz=self.frequency_hz, **kw)
-        if self.tuning == 'duffing':
-            return designs.duffing(frequency_hz=self.frequency_hz, epsilon=self.duffing_epsilon,
+        if tuning == 'frequency':
+            return designs.design(shaper, frequency_hz=f_hz, **kw)
+        if tuning == 'duffing':
+            return designs.duffing(frequency_hz=f_hz, epsilon=self.duffing_epsilon,
                                    amplitude=self.duffing_amplitude,
                                    damping_ratio=self.damping_ratio)
         total = length_m + self.rigging_offset_m
-        if self.tuning == 'slung_load':
+        if tuning == 'slung_load':
             return designs.design(shaper, frequency_hz=slung_load_hz(
                 length_m=total, mass_ratio=self.mass_ratio), **kw)
-        if self.tuning == 'double_pendulum':
+        if tuning == 'double_pendulum':
             f1, f2 = double_pendulum_hz(hook_length_m=total, rigging_length_m=(
                 second_length_m or self.second_length_m), mass_ratio=self.mass_ratio)
             return convolve(designs.design(shaper, frequency_hz=f1, **kw),

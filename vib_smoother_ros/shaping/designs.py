@@ -18,6 +18,8 @@ References
    flexible spacecraft", J. Guid. Control Dyn. 19(2):385-391, 1996 (multi-hump EI).
 .. [5] X. Xie, J. Huang, Z. Liang, "Vibration reduction for flexible systems by command smoothing",
    Mech. Syst. Signal Process. 39:461-470, 2013 (two-piece and derivative smoothers).
+.. [6] Klipper3d/klipper, klippy/extras/shaper_defs.py (MZV input shaper), as used by printer
+   firmware; not in Huang (2023).
 """
 
 from __future__ import annotations
@@ -86,6 +88,23 @@ def zvd(*, frequency_hz: float, damping_ratio: float = 0.0) -> Kernel:
     _check(frequency_hz, damping_ratio)
     f = _zv_factor(frequency_hz, damping_ratio)
     return Kernel('zvd', (f, f), frequency_hz, damping_ratio)
+
+
+def mzv(*, frequency_hz: float, damping_ratio: float = 0.0) -> Kernel:
+    r"""Klipper's modified ZV (MZV): three impulses at :math:`[0, 3/8, 3/4]\,T_1` [6]_.
+
+    :math:`K = e^{-0.75\zeta\pi/\sqrt{1-\zeta^2}}`, :math:`a_1 = 1 - 1/\sqrt2`,
+    :math:`A = [a_1, (\sqrt2 - 1)K, a_1K^2]`; zero vibration at the design frequency with a shorter
+    duration than ZVD (0.75 T against T).  Included as the printer-style baseline users of Klipper
+    compare against.
+    """
+    _check(frequency_hz, damping_ratio)
+    t1 = damped_period_s(frequency_hz=frequency_hz, damping_ratio=damping_ratio)
+    k = float(np.exp(-0.75 * damping_ratio * np.pi / np.sqrt(1.0 - damping_ratio**2)))
+    a1 = 1.0 - 1.0 / np.sqrt(2.0)
+    imp = Impulses((0.0, 0.375 * t1, 0.75 * t1), (a1, (np.sqrt(2.0) - 1.0) * k, a1 * k * k),
+                   _pole(frequency_hz, damping_ratio))
+    return Kernel('mzv', (imp,), frequency_hz, damping_ratio)
 
 
 def _slope(fn: Callable[[float], float], x: float) -> float:
@@ -359,6 +378,7 @@ class ShaperType(StrEnum):
     NONE = 'none'
     ZV = 'zv'
     ZVD = 'zvd'
+    MZV = 'mzv'
     EI = 'ei'
     MEI = 'mei'
     TWO_HUMP_EI = 'two-hump-ei'
@@ -383,6 +403,7 @@ SHAPERS: Final[Mapping[ShaperType, ShaperSpec]] = {
     ShaperType.NONE: ShaperSpec(uses_vtol=False, smoother=False, design_v='none', reference='-'),
     ShaperType.ZV: ShaperSpec(False, False, 'zero', 'Singer & Seering 1990; Huang 2.4.1'),
     ShaperType.ZVD: ShaperSpec(False, False, 'zero', 'Singer & Seering 1990; Huang 2.4.2'),
+    ShaperType.MZV: ShaperSpec(False, False, 'zero', "Klipper's shaper_defs (MZV)"),
     ShaperType.EI: ShaperSpec(True, False, 'vtol', 'Singhose et al. 1994; Huang 2.4.3'),
     ShaperType.MEI: ShaperSpec(True, False, 'vtol', 'Huang 2.4.4'),
     ShaperType.TWO_HUMP_EI: ShaperSpec(True, False, 'zero', 'Singhose et al. 1996'),
@@ -419,6 +440,6 @@ def design(shaper: str, *, frequency_hz: float, damping_ratio: float = 0.0, v_to
             ShaperType.THREE_HUMP_EI: three_hump_ei, ShaperType.THREE_PIECE: three_piece}
         return fn_v[kind](**common, v_tol=v_tol)
     fn: dict[ShaperType, Callable[..., Kernel]] = {
-        ShaperType.ZV: zv, ShaperType.ZVD: zvd, ShaperType.ONE_PIECE: one_piece,
+        ShaperType.ZV: zv, ShaperType.ZVD: zvd, ShaperType.MZV: mzv, ShaperType.ONE_PIECE: one_piece,
         ShaperType.FOUR_PIECE: four_piece}
     return fn[kind](**common)

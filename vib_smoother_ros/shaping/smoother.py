@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Final
 import numpy as np
 
 from vib_smoother_ros.params import AXES
+from vib_smoother_ros.shaping.config import LENGTH_TUNINGS
 from vib_smoother_ros.shaping.streaming import Pipeline
 
 if TYPE_CHECKING:
@@ -308,13 +309,16 @@ class CommandSmoother:
         if state == self._last_design[0]:
             return self._last_design[1]
         kernels: dict[int, Kernel] = {}
-        for axis, shaper in zip(cfg.shaped, cfg.axis_shapers, strict=True):
-            key = (shaper, length, second, robust)
+        for axis, shaper, (tuning, f_hz) in zip(cfg.shaped, cfg.axis_shapers, cfg.axis_tunings,
+                                                strict=True):
+            fallback = robust and tuning in LENGTH_TUNINGS
+            key = (shaper, tuning, f_hz, length, second, fallback)
             k = self._kernel_cache.get(key)
             if k is None:
                 if len(self._kernel_cache) > 64:
                     self._kernel_cache.clear()
-                k = cfg.design(shaper, length, second, robust=robust)
+                k = cfg.design(shaper, length, second, robust=fallback, tuning=tuning,
+                               frequency_hz=f_hz)
                 self._kernel_cache[key] = k
             kernels[axis] = k
         if cfg.synchronize_axes and len(set(map(id, kernels.values()))) > 1:
@@ -325,9 +329,10 @@ class CommandSmoother:
 
     def _longest_support(self, cfg: SmootherConfig) -> int:
         ticks = 0
-        for shaper in set(cfg.axis_shapers):
+        for shaper, (tuning, f_hz) in set(zip(cfg.axis_shapers, cfg.axis_tunings, strict=True)):
             for robust in (False, True):
-                k = cfg.design(shaper, cfg.max_length_m, cfg.second_length_m, robust=robust)
+                k = cfg.design(shaper, cfg.max_length_m, cfg.second_length_m, robust=robust,
+                               tuning=tuning, frequency_hz=f_hz)
                 ticks = max(ticks, *(math.ceil(f.duration_s * cfg.rate_hz) + 2
                                      for f in k.factors))
         return ticks
@@ -345,17 +350,19 @@ class CommandSmoother:
         age = math.inf if self._measured_ns[0] is None else (
             (self._now_ns - self._measured_ns[0]) / _NS)
         robust = self._stale()
+        tunings = dict(zip(cfg.shaped, cfg.axis_tunings, strict=True))
         axes = []
         for i, ax in enumerate(self._axes):
             k = ax.kernel
             shaped = i in cfg.shaped
+            length_tuned = shaped and tunings[i][0] in LENGTH_TUNINGS
             mode = ('shaping' if cfg.mode == 'shaping' else 'bypass') if shaped else 'pass-through'
             axes.append(AxisStatus(
                 axis=AXES[i], mode=mode, shaper=k.name if k else 'none',
                 frequency_hz=k.frequency_hz if k else 0.0,
                 damping_ratio=k.damping_ratio if k else 0.0, delay_s=ax.delay,
                 duration_s=k.duration_s if k else 0.0, length_m=self._lengths[0],
-                length_age_s=age, fallback=shaped and robust, limiting=self._limiting[i],
+                length_age_s=age, fallback=length_tuned and robust, limiting=self._limiting[i],
                 distance_shift=ax.dt_integral + ax.delay * ax.u))
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
                             release_pending=self._release_pending, idle=self.idle, **self._counts)
