@@ -204,7 +204,7 @@ def test_bypass_switch_is_bumpless():
                                                  'max_acceleration': [0.5] * 6}))
     y3 = run(eng, [0.9] * 300 + [0.0] * 1500, start=600)
     y = np.r_[y1[:, 0], y2[:, 0], y3[:, 0]]
-    assert np.abs(np.diff(y)).max() <= 1.1 * 0.5 / 100
+    assert np.abs(np.diff(y)).max() <= 1.1 * 0.5 / 100 + 1e-12
     assert y[-1] == 0.0
 
 
@@ -313,3 +313,39 @@ def test_axis_tuning_errors(spec, word):
     """Malformed axis_tuning entries are configuration errors naming the problem."""
     with pytest.raises(ConfigError, match=word):
         SmootherConfig.from_mapping({'axis_tuning': spec})
+
+
+def test_shortening_kernel_during_a_reversal_keeps_the_accounting():
+    """A stale-length fallback kernel (31 s), then a fresh length (4 s) and a reversal: the shaped
+    value overshoots the speed limit, the published command is clamped, and the output still
+    ends exactly on the held input -- never stuck moving after release (review finding)."""
+    eng = make(cable_length_m=1.0, max_acceleration=[5.0] * 6, max_velocity=[1.0] * 6,
+               axes=['linear.x'])
+    parts = [run(eng, [0.0] * 10, lengths=[1.0] * 10),
+             run(eng, [0.0] * 300, start=10),  # the length goes stale: the 60 m fallback
+             run(eng, [-1.0] * 100, start=310),
+             run(eng, [1.0] * 6400, lengths=[1.0] * 6400, start=410)]  # fresh: 4 s kernel
+    end = run(eng, [0.0] * 6000, lengths=[1.0] * 6000, start=6810)
+    out = np.concatenate([*parts, end])[:, 0]
+    assert eng.status().output_clamped > 0  # the overshoot really happened
+    assert np.abs(out).max() <= 1.0
+    assert np.abs(np.diff(out)).max() <= 1.1 * 5.0 / 100 + 1e-12
+    assert parts[-1][-1, 0] == 1.0
+    assert out[-1] == 0.0
+    assert eng.idle
+
+
+def test_lowering_the_speed_limit_mid_motion_slews_down():
+    """max_velocity lowered at run time: the output slews to the new limit, no step, and ends
+    exactly at zero after release (review finding)."""
+    eng = make(cable_length_m=1.0, max_acceleration=[0.5] * 6, max_velocity=[1.0] * 6)
+    a = run(eng, [0.95] * 800)
+    eng.reconfigure(SmootherConfig.from_mapping({**FAST, 'cable_length_m': 1.0,
+                                                 'max_acceleration': [0.5] * 6,
+                                                 'max_velocity': [0.5] * 6}))
+    b = run(eng, [0.95] * 800, start=800)
+    c = run(eng, [0.0] * 1200, start=1600)
+    out = np.concatenate([a, b, c])[:, 0]
+    assert np.abs(np.diff(out)).max() <= 1.1 * 0.5 / 100 + 1e-12
+    assert out[1599] == 0.5
+    assert out[-1] == 0.0

@@ -72,17 +72,17 @@ class EngineStatus:
     refused_stamps: int  # timestamps going backwards
     refused_lengths: int  # non-finite, non-positive or out of range
     ignored_while_latched: int
-    output_clamped: int  # ticks where the post-shaping speed check had to act (expect 0)
-    output_slewed: int  # ticks where overlapping kernels were held to 1.1 x the accel limit
+    output_clamped: int  # ticks where the shaped value exceeded the speed limit (published clamped)
+    output_slewed: int  # ticks where the published change was held to 1.1 x the accel limit
 
 
 class _Axis:
-    __slots__ = ('delay', 'dt_integral', 'kernel', 'pending', 'pipelines', 'u', 'y')
+    __slots__ = ('delay', 'dt_integral', 'kernel', 'out', 'pipelines', 'u', 'y')
 
     def __init__(self) -> None:
         self.u = 0.0  # held command after limits [unit/s]
-        self.y = 0.0  # output
-        self.pending = 0.0  # shaped change held back by the output slew guard
+        self.y = 0.0  # shaped value: sum of every increment delivered so far (never altered)
+        self.out = 0.0  # published command: y within the speed limit, slewed at 1.1 x accel
         self.pipelines: list[Pipeline] = []
         self.kernel: Kernel | None = None
         self.delay = 0.0  # [s]
@@ -166,7 +166,7 @@ class CommandSmoother:
             self._command = (0.0,) * 6
             for ax in self._axes:
                 ax.pipelines.clear()
-                ax.u = ax.y = ax.dt_integral = ax.pending = 0.0
+                ax.u = ax.y = ax.out = ax.dt_integral = 0.0
         elif self._latched:
             self._release_pending = True
 
@@ -209,7 +209,7 @@ class CommandSmoother:
             if -deadband <= target <= deadband:
                 target = 0.0
             kernel = kernels.get(i)
-            if target == 0.0 and ax.u == 0.0 and ax.y == 0.0 and ax.pending == 0.0 and (
+            if target == 0.0 and ax.u == 0.0 and ax.y == 0.0 and ax.out == 0.0 and (
                     not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t))):
                 # at rest and staying there: nothing to scatter (the common case for most axes)
                 self._limiting[i] = False
@@ -228,43 +228,48 @@ class CommandSmoother:
             if kernel is None:  # pass-through or bypass: limits only
                 ax.pipelines.clear()
                 ax.kernel = None
-                ax.delay = ax.pending = 0.0
-                gap = ax.u - ax.y
-                ax.y += amax if gap > amax else -amax if gap < -amax else gap
+                ax.delay = 0.0
+                ax.y = ax.u
             else:
-                self._shape(ax, kernel, step, t, amax)
-            if abs(ax.y) > vmax:  # cannot happen with non-negative unity-gain kernels; guard
-                self._counts['output_clamped'] += 1
-                ax.y = math.copysign(vmax, ax.y)
-            ax.dt_integral += (ax.y - ax.u) * dt
-            out[i] = ax.y
+                self._shape(ax, kernel, step, t)
+            ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
+            ax.dt_integral += (ax.out - ax.u) * dt
+            out[i] = ax.out
         self._tick += 1
         return np.array(out)
 
-    def _shape(self, ax: _Axis, kernel: Kernel, d: float, t: int, amax: float) -> None:
-        """Scatter this tick's increment ``d`` and move the output by what is due."""
+    def _publishable(self, y: float, previous: float, vmax: float, lim: float) -> float:
+        """The command to publish: ``y`` inside the speed limit, moving at most ``lim`` a tick.
+
+        ``y`` itself is never altered, so the increments in flight still add up to the held input.
+        Kernels in flight that differ (a retune that shortens the kernel while the input changes,
+        a shaper switch) can momentarily add up to more than one -- increments spread by a kernel
+        shrinking at rho ticks per tick pile up by 1/(1 - rho) -- and a lowered speed limit moves
+        the clamp: both reach the drive as a slew of at most 1.1 x the acceleration limit.
+        """
+        target = y
+        if abs(y) > vmax:
+            self._counts['output_clamped'] += 1
+            target = math.copysign(vmax, y)
+        gap = target - previous
+        if -lim <= gap <= lim:
+            return target
+        self._counts['output_slewed'] += 1
+        return previous + math.copysign(lim, gap)
+
+    def _shape(self, ax: _Axis, kernel: Kernel, d: float, t: int) -> None:
+        """Scatter this tick's increment ``d`` and add what is due to the shaped value."""
         d += self._retune(ax, kernel, d)
         pipelines = ax.pipelines
         last = pipelines[-1]
         dy = last.step(t, d)
         for p in pipelines[:-1]:
             dy += p.step(t, 0.0)
-        # Kernels in flight that differ (a retune that shortens the kernel while the input
-        # changes, a shaper switch) can momentarily add up to more than one: increments spread
-        # by a kernel shrinking at rho ticks per tick pile up by 1/(1 - rho).  Hold the output
-        # to 1.1 x the acceleration limit and deliver the rest later.
-        lim = OUTPUT_SLEW_MARGIN * amax
-        ax.pending += dy
-        move = lim if ax.pending > lim else -lim if ax.pending < -lim else ax.pending
-        if move != ax.pending:
-            self._counts['output_slewed'] += 1
-        ax.y += move
-        ax.pending -= move
+        ax.y += dy
         if len(pipelines) > 1:  # retired kernels leave once they have drained
             pipelines[:-1] = [p for p in pipelines[:-1] if not p.idle(t)]
-        if d == 0.0 and len(pipelines) == 1 and last.idle(t) and abs(ax.u - ax.y) <= lim:
-            ax.y = ax.u  # drained: the output equals the held input exactly
-            ax.pending = 0.0
+        if d == 0.0 and len(pipelines) == 1 and last.idle(t):
+            ax.y = ax.u  # drained: the shaped value equals the held input exactly
             last.settle()
 
     def _retune(self, ax: _Axis, kernel: Kernel, d: float) -> float:
@@ -341,8 +346,8 @@ class CommandSmoother:
     @property
     def idle(self) -> bool:
         """True when the output is exactly zero and nothing is pending."""
-        return all(ax.y == 0.0 and ax.u == 0.0 and all(p.idle(self._tick) for p in ax.pipelines)
-                   for ax in self._axes)
+        return all(ax.out == 0.0 and ax.y == 0.0 and ax.u == 0.0
+                   and all(p.idle(self._tick) for p in ax.pipelines) for ax in self._axes)
 
     def status(self) -> EngineStatus:
         """A snapshot of what every axis is doing, and the refusal counters."""
