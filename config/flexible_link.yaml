@@ -8,7 +8,7 @@
 
 smoother:
   ros__parameters:
-    # shaper or smoother for the shaped axes (none|zv|zvd|ei|mei|two-hump-ei|three-hump-ei|one-piece|two-piece|three-piece|four-piece)
+    # shaper or smoother for the shaped axes (none|zv|zvd|mzv|ei|mei|two-hump-ei|three-hump-ei|one-piece|two-piece|three-piece|four-piece)
     shaper: "zvd"
     # design damping ratio of the swing mode [-] [0.0, 0.95]
     damping_ratio: 0.01
@@ -38,7 +38,7 @@ smoother:
     duffing_epsilon: 0.0
     # expected vibration amplitude of the Duffing mode [unit] [0.0, 100.0]
     duffing_amplitude: 0.0
-    # added to every measured length (hook and rigging) [m] [0.0, 50.0]
+    # added to every hook-cable length (the hook and its rigging below the measured cable) [m] [0.0, 50.0]
     rigging_offset_m: 0.0
     # smallest plausible cable length; lower readings refused [m] [0.05, 500.0]
     min_length_m: 0.5
@@ -46,7 +46,7 @@ smoother:
     max_length_m: 60.0
     # fastest believable length change; faster jumps are slewed at this rate [m/s] [0.001, 100.0]
     max_length_rate_mps: 2.0
-    # age after which a length stream counts as stale and the axis falls back to a two-piece smoother at max_length_m (0: never) [s] [0.0, 3600.0]
+    # age after which a length stream counts as stale and the length-tuned axes fall back to a two-piece smoother at max_length_m (0: never) [s] [0.0, 3600.0]
     length_timeout_s: 0.0
     # per-axis speed limit, Twist order [m/s, rad/s] [0.0, 100.0]
     max_velocity: [0.0, 0.0, 0.0, 0.0, 0.0, 2.0]

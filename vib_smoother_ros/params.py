@@ -66,8 +66,8 @@ SPECS: Final[tuple[ParamSpec, ...]] = (
               -10.0, 10.0),
     ParamSpec('duffing_amplitude', 0.0, 'expected vibration amplitude of the Duffing mode [unit]',
               0.0, 100.0),
-    ParamSpec('rigging_offset_m', 0.0, 'added to every measured length (hook and rigging) [m]',
-              0.0, 50.0),
+    ParamSpec('rigging_offset_m', 0.0, 'added to every hook-cable length (the hook and its '
+              'rigging below the measured cable) [m]', 0.0, 50.0),
     ParamSpec('min_length_m', 0.5, 'smallest plausible cable length; lower readings refused [m]',
               0.05, 500.0),
     ParamSpec('max_length_m', 60.0, 'largest plausible cable length; higher readings refused [m]',
@@ -75,7 +75,7 @@ SPECS: Final[tuple[ParamSpec, ...]] = (
     ParamSpec('max_length_rate_mps', 2.0, 'fastest believable length change; faster jumps are '
               'slewed at this rate [m/s]', 0.001, 100.0),
     ParamSpec('length_timeout_s', 2.0, 'age after which a length stream counts as stale and the '
-              'axis falls back to a two-piece smoother at max_length_m (0: never) [s]',
+              'length-tuned axes fall back to a two-piece smoother at max_length_m (0: never) [s]',
               0.0, 3600.0),
     ParamSpec('max_velocity', _six(1.0), 'per-axis speed limit, Twist order [m/s, rad/s]',
               0.0, 100.0),

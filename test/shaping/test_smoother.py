@@ -349,3 +349,41 @@ def test_lowering_the_speed_limit_mid_motion_slews_down():
     assert np.abs(np.diff(out)).max() <= 1.1 * 0.5 / 100 + 1e-12
     assert out[1599] == 0.5
     assert out[-1] == 0.0
+
+
+def test_synchronize_only_axes_tuned_alike():
+    """synchronize_axes shares the longest kernel within a tuning group only: a fixed-frequency
+    joint keeps its own short kernel beside pendulum-tuned axes (review finding)."""
+    eng = make(axes=['linear.x', 'linear.y', 'angular.z'], cable_length_m=4.0,
+               axis_tuning='angular.z=frequency:2.0', axis_shapers='angular.z=zv,linear.y=zvd',
+               length_timeout_s=0.5)
+    eng.set_length(0, 4.0)
+    run(eng, [[0.1, 0.1, 0, 0, 0, 0.1]] * 200)  # the length goes stale meanwhile
+    axes = {a.axis: a for a in eng.status().axes}
+    assert axes['linear.x'].shaper == axes['linear.y'].shaper == 'two-piece'  # the fallback
+    assert axes['linear.x'].fallback
+    assert axes['linear.x'].length_m == 60.0  # the length the fallback designs at
+    assert axes['angular.z'].shaper == 'zv'
+    assert axes['angular.z'].duration_s == pytest.approx(0.25)
+
+
+def test_rigging_length_is_range_checked():
+    """The double pendulum's rigging length is guarded like the hook cable (review finding)."""
+    eng = make(tuning='double_pendulum', second_length_m=1.0)
+    for bad in (1e-6, 1e5, float('nan'), -1.0):
+        assert not eng.set_length(0, bad, index=1)
+    assert eng.set_length(0, 2.0, index=1)
+    assert eng.status().refused_lengths == 4
+
+
+def test_narrowing_the_range_forgets_an_out_of_range_measurement():
+    """reconfigure with a narrower length range drops a measurement now outside it."""
+    eng = make(cable_length_m=5.0, max_length_m=30.0, max_length_rate_mps=100.0,
+               length_timeout_s=0.0)
+    eng.set_length(0, 25.0)
+    run(eng, [0.0] * 30)  # slewed at 1 m per tick
+    assert eng.status().axes[0].length_m == 25.0
+    eng.reconfigure(SmootherConfig.from_mapping({**FAST, 'cable_length_m': 5.0,
+                                                 'max_length_m': 20.0, 'length_timeout_s': 0.0}))
+    run(eng, [0.0] * 5, start=30)
+    assert eng.status().axes[0].length_m == 5.0

@@ -176,7 +176,7 @@ class SmootherConfig:
                     kernel = self.design(shaper, length, tuning=tuning, frequency_hz=f_hz)
                 except (ShaperDesignError, ValueError) as err:
                     raise ConfigError(f'{shaper} cannot be designed at {length} m: {err}') from None
-                f_top = kernel.frequency_hz * (2.0 if tuning == 'double_pendulum' else 1.0)
+                f_top = max(abs(f.pole.imag) for f in kernel.factors) / (2.0 * math.pi)
                 if kernel.name != 'none' and f_top > self.rate_hz / 4.0:
                     raise ConfigError(f'rate_hz = {self.rate_hz} is too low for a {f_top:.3g} Hz '
                                       'mode: use at least 4 samples per period (20 advised)')
@@ -193,10 +193,9 @@ class SmootherConfig:
         """
         tuning = tuning or self.tuning
         f_hz = self.frequency_hz if frequency_hz is None else frequency_hz
-        if robust:
-            return designs.two_piece(frequency_hz=pendulum_hz(
-                length_m=self.max_length_m, rigging_offset_m=self.rigging_offset_m),
-                damping_ratio=self.damping_ratio)
+        if robust:  # two-piece at the lowest frequency the configured length range allows
+            low = self._mode_frequencies(tuning, self.max_length_m, second_length_m)[0]
+            return designs.two_piece(frequency_hz=low, damping_ratio=self.damping_ratio)
         if shaper == 'none':
             return designs.identity()
         kw = {'damping_ratio': self.damping_ratio, 'v_tol': self.vtol,
@@ -207,13 +206,17 @@ class SmootherConfig:
             return designs.duffing(frequency_hz=f_hz, epsilon=self.duffing_epsilon,
                                    amplitude=self.duffing_amplitude,
                                    damping_ratio=self.damping_ratio)
+        modes = self._mode_frequencies(tuning, length_m, second_length_m)
+        kernels = [designs.design(shaper, frequency_hz=f, **kw) for f in modes]
+        return kernels[0] if len(kernels) == 1 else convolve(*kernels, name=f'{shaper} x2')
+
+    def _mode_frequencies(self, tuning: str, length_m: float, second_length_m: float | None
+                          ) -> tuple[float, ...]:
+        """Mode frequencies [Hz] a length-following tuning designs for, low mode first."""
         total = length_m + self.rigging_offset_m
         if tuning == 'slung_load':
-            return designs.design(shaper, frequency_hz=slung_load_hz(
-                length_m=total, mass_ratio=self.mass_ratio), **kw)
+            return (slung_load_hz(length_m=total, mass_ratio=self.mass_ratio),)
         if tuning == 'double_pendulum':
-            f1, f2 = double_pendulum_hz(hook_length_m=total, rigging_length_m=(
+            return double_pendulum_hz(hook_length_m=total, rigging_length_m=(
                 second_length_m or self.second_length_m), mass_ratio=self.mass_ratio)
-            return convolve(designs.design(shaper, frequency_hz=f1, **kw),
-                            designs.design(shaper, frequency_hz=f2, **kw), name=f'{shaper} x2')
-        return designs.design(shaper, frequency_hz=pendulum_hz(length_m=total), **kw)
+        return (pendulum_hz(length_m=total),)

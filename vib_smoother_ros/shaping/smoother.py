@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
-from vib_smoother_ros.params import AXES
+from vib_smoother_ros.params import AXES, BY_NAME
 from vib_smoother_ros.shaping.config import LENGTH_TUNINGS
 from vib_smoother_ros.shaping.streaming import Pipeline
 
@@ -143,9 +143,8 @@ class CommandSmoother:
 
     def set_length(self, stamp_ns: int, length_m: float, *, index: int = 0) -> bool:
         """Accept a cable-length measurement [m] (``index`` 1: the double pendulum's rigging)."""
-        cfg = self.config
-        ok = math.isfinite(length_m) and length_m > 0.0 and (
-            index == 1 or cfg.min_length_m <= length_m <= cfg.max_length_m)
+        ok = math.isfinite(length_m) and self._length_range(index)[0] <= length_m <= (
+            self._length_range(index)[1])
         last = self._measured_ns[index]
         if not ok or (last is not None and stamp_ns < last):
             self._counts['refused_lengths'] += 1
@@ -153,6 +152,13 @@ class CommandSmoother:
         self._measured[index] = float(length_m)
         self._measured_ns[index] = int(stamp_ns)
         return True
+
+    def _length_range(self, index: int) -> tuple[float, float]:
+        """Plausible range [m] of the hook cable (0) or of the rigging (1, the parameter's range)."""
+        if index == 0:
+            return self.config.min_length_m, self.config.max_length_m
+        spec = BY_NAME['second_length_m']
+        return float(spec.lo or 0.0), float(spec.hi or math.inf)
 
     def set_estop(self, engaged: bool) -> None:
         """E-stop input: True zeroes the output at once and latches; False arms the release.
@@ -183,6 +189,10 @@ class CommandSmoother:
         self._limits = [(config.deadband[i], config.max_velocity[i],
                          config.max_acceleration[i] * dt) for i in range(6)]
         for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
+            m = self._measured[k]
+            lo, hi = self._length_range(k)
+            if m is not None and not lo <= m <= hi:  # outside a narrowed range: forget it
+                self._measured[k] = self._measured_ns[k] = None
             if self._measured[k] is None:  # the parameter stands in until a measurement arrives
                 self._lengths[k] = configured
 
@@ -326,9 +336,13 @@ class CommandSmoother:
                                frequency_hz=f_hz)
                 self._kernel_cache[key] = k
             kernels[axis] = k
-        if cfg.synchronize_axes and len(set(map(id, kernels.values()))) > 1:
-            longest = max(kernels.values(), key=lambda k: k.duration_s)
-            kernels = dict.fromkeys(kernels, longest)
+        if cfg.synchronize_axes:  # axes tuned alike share their longest kernel
+            groups: dict[tuple[str, float], list[int]] = {}
+            for axis, tuning in zip(cfg.shaped, cfg.axis_tunings, strict=True):
+                groups.setdefault(tuning, []).append(axis)
+            for members in groups.values():
+                longest = max((kernels[a] for a in members), key=lambda k: k.duration_s)
+                kernels.update(dict.fromkeys(members, longest))
         self._last_design = (state, kernels)
         return kernels
 
@@ -366,7 +380,8 @@ class CommandSmoother:
                 axis=AXES[i], mode=mode, shaper=k.name if k else 'none',
                 frequency_hz=k.frequency_hz if k else 0.0,
                 damping_ratio=k.damping_ratio if k else 0.0, delay_s=ax.delay,
-                duration_s=k.duration_s if k else 0.0, length_m=self._lengths[0],
+                duration_s=k.duration_s if k else 0.0,
+                length_m=cfg.max_length_m if length_tuned and robust else self._lengths[0],
                 length_age_s=age, fallback=length_tuned and robust, limiting=self._limiting[i],
                 distance_shift=ax.dt_integral + ax.delay * ax.u))
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
