@@ -69,6 +69,7 @@ plant:
     rate_hz: 100.0
     publish_clock: false
     use_stamped: false
+    command_timeout_s: 1.0
     link_model: "linear"
     frequency_hz: 5.0
     damping_ratio: 0.01

@@ -69,6 +69,7 @@ plant:
     rate_hz: 100.0
     publish_clock: false
     use_stamped: false
+    command_timeout_s: 1.0
     vehicle_mass_kg: 1.5
     load_mass_kg: 0.3
     cable_length_m: 1.0

@@ -69,6 +69,7 @@ plant:
     rate_hz: 100.0
     publish_clock: false
     use_stamped: false
+    command_timeout_s: 1.0
     cable_length_m: 10.0
     hook_mass_kg: 50.0
     payload_mass_kg: 500.0

@@ -84,17 +84,30 @@ def offline_step_response(values, vx, n):
 
 @pytest.mark.ros
 def test_step_comes_out_shaped_sample_by_sample(ros, procs):
-    """A step on cmd_vel comes out equal, sample by sample, to the engine run offline."""
+    """A step on cmd_vel comes out equal, sample by sample, to the engine run offline.
+
+    When the node's timer fires late it runs the missed ticks and publishes the last one, so the
+    published samples are the offline sequence in order, with any late ticks left out (counted
+    in diagnostics as late_ticks).
+    """
     h = Harness(ros, procs, {})
     h.send(0.5, 5.0)
     got = h.xs()
-    first = int(np.flatnonzero(got != 0.0)[0])
-    ref = offline_step_response({}, 0.5, 600)
+    got = got[int(np.flatnonzero(got != 0.0)[0]):][:400]  # two-piece at 1 m: 2 T1 = 4.01 s
+    ref = offline_step_response({}, 0.5, 700)
     ref = ref[int(np.flatnonzero(ref != 0.0)[0]):]
-    n = min(len(got) - first, 400)  # two-piece at 1 m lasts 2 T1 = 4.01 s
-    assert n > 350
-    np.testing.assert_allclose(got[first:first + n], ref[:n], atol=1e-12)
-    assert got[first + n - 1] == pytest.approx(0.5, abs=1e-3)
+    j, skipped = 0, 0
+    for value in got:
+        while j < ref.size and abs(ref[j] - value) > 1e-12:
+            j += 1
+            skipped += 1
+        assert j < ref.size, f'published {value!r} is not the next offline sample'
+        j += 1
+    assert got.size > 350
+    late = int(h.engine_value('late_ticks'))
+    assert skipped <= late + 1  # every gap is a late tick the node reported
+    assert skipped <= 0.05 * got.size
+    assert got[-1] == pytest.approx(0.5, abs=1e-3)
 
 
 @pytest.mark.ros
@@ -261,3 +274,23 @@ def test_bad_startup_parameters_exit_2_with_one_line(procs):
     text = procs.log('bad')
     assert 'min_length_m' in text
     assert 'Traceback' not in text
+
+
+@pytest.mark.ros
+def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
+    """Any e-stop publisher matches, whatever its QoS (review finding: a reliable transient-local
+    subscription alone ignores best-effort publishers)."""
+    h = Harness(ros, procs, {})
+    any_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE)
+    estop = ros.node.create_publisher(Bool, 'estop', any_qos)
+    ros.wait_matched(estop)
+    h.send(0.5, 1.5)
+    before = len(h.out)
+
+    def stopped():
+        estop.publish(Bool(data=True))  # best effort: repeat until it lands
+        return any(h.x(m) == 0.0 for m in h.out[before:])
+
+    ros.spin_until(stopped, 3.0, 'a zero output after a best-effort e-stop')
+    assert h.engine_value('latched') == 'True' or h.x(h.out[-1]) == 0.0

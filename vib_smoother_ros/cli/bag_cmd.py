@@ -77,6 +77,8 @@ def run_play(args: argparse.Namespace) -> None:
 
     if not args.rate > 0.0:
         raise CliError(f'--rate must be positive, got {args.rate}')
+    if args.topics and not args.record:
+        raise CliError('--topics names what to record: give --record OUT_BAG as well')
     remap = {}
     for item in args.remap:
         src, sep, dst = item.partition(':=')

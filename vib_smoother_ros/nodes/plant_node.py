@@ -49,6 +49,11 @@ class PlantNode(Node):
             read_only=True, description='simulation step rate [Hz]')).value)
         self._sim_clock = bool(self.declare_parameter('publish_clock', False, ro).value)
         stamped = bool(self.declare_parameter('use_stamped', False, ro).value)
+        self._timeout_ns = round(1e9 * float(self.declare_parameter(
+            'command_timeout_s', 1.0, ParameterDescriptor(
+                read_only=True, description='no command for this long: the drives are commanded '
+                'to stop (their own deceleration applies) [s]')).value))
+        self._last_cmd_ns: int | None = None
         overrides = {name: self.declare_parameter(name, default, ParameterDescriptor(
             read_only=True, description=f'{model} parameter')).value
             for name, default in plant_defaults(model).items()}
@@ -70,9 +75,13 @@ class PlantNode(Node):
         vec = np.asarray(twist_to_vector(msg.twist if self._stamped else msg))
         if np.all(np.isfinite(vec)):
             self._cmd = vec
+            self._last_cmd_ns = self.get_clock().now().nanoseconds
 
     def _on_tick(self) -> None:
         dt = 1.0 / self._rate
+        now = self.get_clock().now().nanoseconds
+        if self._last_cmd_ns is not None and now - self._last_cmd_ns > self._timeout_ns:
+            self._cmd = np.zeros(6)  # the smoother went silent: a real drive would stop
         self._x = step(self._plant, self._t, self._x, self._cmd, dt)
         self._t += dt
         stamp = self.get_clock().now().to_msg()

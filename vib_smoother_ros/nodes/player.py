@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import importlib
 import shutil
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +33,11 @@ from vib_smoother_ros.bags.io import BagError, open_writer, read_messages
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 DISCOVERY_TIMEOUT_S = 10.0
 DRAIN_S = 1.0
+
+
+def _absolute(topic: str) -> str:
+    """Topic names as the bag stores them: absolute."""
+    return topic if topic.startswith('/') else '/' + topic
 
 
 def ros_type(name: str) -> Any:
@@ -107,10 +113,12 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
     BagError
         Unreadable bag, unknown message type, or a recorded topic that never appears.
     """
+    play_topics = [_absolute(t) for t in play_topics] if play_topics is not None else None
+    record_topics = [_absolute(t) for t in record_topics or []]
     msgs = read_messages(bag, play_topics)
     if not msgs:
         raise BagError(f'{bag}: nothing to play')
-    remap = remap or {}
+    remap = {_absolute(k): _absolute(v) for k, v in (remap or {}).items()}
     result = PlayResult()
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain_id)
@@ -127,7 +135,7 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
                 node.echo(out, cls)
                 result.published[out] = 0
         clock_pub = node.create_publisher(Clock, '/clock', 10) if clock else None
-        _wait_for_graph(node, executor, pubs, record_topics or [])
+        _wait_for_graph(node, executor, pubs, record_topics)
         t0 = msgs[0].stamp_ns
         start = time.monotonic()
         for m in msgs:
@@ -172,6 +180,10 @@ def _wait_for_graph(node: _Player, executor: SingleThreadedExecutor, pubs: dict[
         executor.spin_once(timeout_sec=0.05)
     if pending:
         raise BagError(f'topic(s) never appeared: {", ".join(sorted(pending))}')
+    lonely = [t for t, p in pubs.items() if p.get_subscription_count() <= 1]
+    if lonely:
+        print(f'play: warning: nothing but the player listens to {", ".join(lonely)}',
+              file=sys.stderr)
     # give the fresh recorder subscriptions time to match their publishers
     deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
     subs = [s for s in node.subscriptions if s.topic_name in set(record_topics)]

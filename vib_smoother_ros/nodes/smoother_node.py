@@ -49,15 +49,21 @@ if TYPE_CHECKING:
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 ESTOP_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A reliable transient-local subscription only matches reliable publishers; this one matches any
+# publisher (best effort, volatile), so no e-stop source can be left unheard by a QoS mismatch.
+ESTOP_ANY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
+                           durability=DurabilityPolicy.VOLATILE)
+MAX_CATCH_UP = 10  # late timer callbacks: run at most this many missed ticks at once
 _OWN = frozenset(s.name for s in SPECS)
 
 
-def diagnostics(status: EngineStatus, name: str) -> list[DiagnosticStatus]:
+def diagnostics(status: EngineStatus, name: str, extra: dict[str, int] | None = None
+                ) -> list[DiagnosticStatus]:
     """The engine's diagnostic entries as DiagnosticStatus messages."""
     return [DiagnosticStatus(level=bytes([e.level]), name=e.name, message=e.message,
                              hardware_id='vib_smoother',
                              values=[KeyValue(key=k, value=v) for k, v in e.values.items()])
-            for e in entries(status, name)]
+            for e in entries(status, name, extra)]
 
 
 class SmootherNode(Node):
@@ -80,6 +86,12 @@ class SmootherNode(Node):
         self.create_subscription(Float64, 'cable_length_2', self._on_cable_length_2,
                                  qos_profile_sensor_data)
         self.create_subscription(Bool, 'estop', self._on_estop, ESTOP_QOS)
+        self.create_subscription(Bool, 'estop', self._on_estop, ESTOP_ANY_QOS)
+        self._period_ns = round(1e9 / float(self._values['rate_hz']))
+        self._next_due: int | None = None
+        self._late_ticks = 0
+        self._clock_jumps = 0
+        self._last_out = [0.0] * 6
         self.create_timer(1.0 / float(self._values['rate_hz']), self._on_tick)
         self.create_timer(1.0, self._publish_diagnostics)
         self._last_state: tuple[object, ...] = ()
@@ -141,13 +153,27 @@ class SmootherNode(Node):
             self._pub.publish(twist)
 
     def _on_tick(self) -> None:
+        """Run the ticks due since the last callback (rcl skips missed timer periods, and the
+        kernel must stay in step with real time), then publish the last output."""
+        now = self._now_ns()
+        if self._next_due is None:
+            self._next_due = now
+        due = 1 + max(0, (now - self._next_due) // self._period_ns)
+        if due > MAX_CATCH_UP:  # a clock jump (sim time, suspend): no catching up
+            self._clock_jumps += 1
+            due, self._next_due = 1, now
+        self._late_ticks += due - 1
         try:
-            out = self._smoother.tick(self._now_ns())
+            for k in range(due):
+                out = self._smoother.tick(now - (due - 1 - k) * self._period_ns)
         except Exception as err:
-            self.get_logger().error(f'engine error, commanding a shaped stop: {err}',
+            self.get_logger().error(f'engine error, ramping the command to zero: {err}',
                                     throttle_duration_sec=5.0)
-            self._smoother.set_command(self._now_ns(), [0.0] * 6)
-            return
+            cfg = self._smoother.config
+            out = [x - max(-a / cfg.rate_hz, min(a / cfg.rate_hz, x))
+                   for x, a in zip(self._last_out, cfg.max_acceleration, strict=True)]
+        self._next_due += due * self._period_ns
+        self._last_out = list(out)
         self._publish(out)
         s = self._smoother.status()
         state = (s.latched, s.timed_out, s.idle, s.refused_commands, s.refused_lengths,
@@ -157,7 +183,9 @@ class SmootherNode(Node):
             self._publish_diagnostics()
 
     def _publish_diagnostics(self) -> None:
-        arr = DiagnosticArray(status=diagnostics(self._smoother.status(), self.get_name()))
+        arr = DiagnosticArray(status=diagnostics(
+            self._smoother.status(), self.get_name(),
+            {'late_ticks': self._late_ticks, 'clock_jumps': self._clock_jumps}))
         arr.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(arr)
 

@@ -25,8 +25,10 @@ class Entry:
     values: dict[str, str]
 
 
-def entries(status: EngineStatus, name: str) -> list[Entry]:
-    """One entry for the engine and one per shaped (or limited) axis."""
+def entries(status: EngineStatus, name: str, extra: dict[str, int] | None = None
+            ) -> list[Entry]:
+    """One entry for the engine (with ``extra`` counters of the caller's) and one per shaped (or
+    limited) axis."""
     if status.latched:
         level, msg = ERROR, 'e-stop latched'
     elif status.timed_out and not status.idle:
@@ -41,7 +43,7 @@ def entries(status: EngineStatus, name: str) -> list[Entry]:
                 'refused_stamps': status.refused_stamps,
                 'refused_lengths': status.refused_lengths,
                 'ignored_while_latched': status.ignored_while_latched,
-                'output_slewed': status.output_slewed}
+                'output_slewed': status.output_slewed, **(extra or {})}
     out = [Entry(level, f'{name}: engine', msg, {k: str(v) for k, v in counters.items()})]
     for a in status.axes:
         if a.mode == 'pass-through' and not a.limiting:
