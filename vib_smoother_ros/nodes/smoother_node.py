@@ -166,7 +166,7 @@ class SmootherNode(Node):
         try:
             for k in range(due):
                 out = self._smoother.tick(now - (due - 1 - k) * self._period_ns)
-        except Exception as err:
+        except Exception as err:  # the tick must never die: ramp to zero, never step or hold
             self.get_logger().error(f'engine error, ramping the command to zero: {err}',
                                     throttle_duration_sec=5.0)
             cfg = self._smoother.config

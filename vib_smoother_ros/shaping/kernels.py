@@ -201,7 +201,8 @@ class Kernel:
             raise ShaperDesignError(msg)
         seq: dict[float, float] = {0.0: 1.0}
         for f in self.factors:
-            assert isinstance(f, Impulses)
+            if not isinstance(f, Impulses):  # excluded by is_impulsive; narrows the type
+                continue
             nxt: dict[float, float] = {}
             for t0, a0 in seq.items():
                 for t1, a1 in zip(f.times_s, f.amplitudes, strict=True):
