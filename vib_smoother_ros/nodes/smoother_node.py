@@ -175,9 +175,7 @@ class SmootherNode(Node):
         self._next_due += due * self._period_ns
         self._last_out = list(out)
         self._publish(out)
-        s = self._smoother.status()
-        state = (s.latched, s.timed_out, s.idle, s.refused_commands, s.refused_lengths,
-                 tuple((a.fallback, a.shaper, a.frequency_hz) for a in s.axes))
+        state = self._smoother.state_marker
         if state != self._last_state:
             self._last_state = state
             self._publish_diagnostics()

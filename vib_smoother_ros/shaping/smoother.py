@@ -363,6 +363,15 @@ class CommandSmoother:
         return all(ax.out == 0.0 and ax.y == 0.0 and ax.u == 0.0
                    and all(p.idle(self._tick) for p in ax.pipelines) for ax in self._axes)
 
+    @property
+    def state_marker(self) -> tuple[object, ...]:
+        """A cheap value that changes whenever the reported state changes (latch, timeout,
+        idle, refusals, the designs in force): the node publishes diagnostics on each change
+        without building the full status every tick."""
+        return (self._latched, self._timed_out, self.idle, self._counts['refused_commands'],
+                self._counts['refused_lengths'], self._stale(),
+                *(id(ax.kernel) for ax in self._axes))
+
     def status(self) -> EngineStatus:
         """A snapshot of what every axis is doing, and the refusal counters."""
         cfg = self.config
