@@ -6,8 +6,9 @@ boundary; the object reads no clock and never logs (it counts, and reports in :m
 
 Per tick, per axis: zero-order hold of the latest command stamped at or before ``now`` ->
 deadband -> speed clamp -> acceleration slew (``max_acceleration * dt`` per tick) -> scatter through
-the kernel in force (:mod:`.streaming`).  A unity-gain non-negative kernel then keeps the output
-inside the speed and acceleration limits; :meth:`tick` checks the speed limit after shaping anyway.
+the kernel in force (:mod:`.streaming`) -> the published command: the shaped value clamped to the
+speed limit and slewed at 1.1 x the acceleration limit (:meth:`_publishable`; with one kernel in
+force neither acts, since a unity-gain non-negative kernel keeps the shaped value inside both).
 
 * **Timeout**: no command for ``command_timeout_s`` -> the held command becomes zero and goes
   *through* the shaper (a shaped stop, never a velocity step).
@@ -17,7 +18,7 @@ inside the speed and acceleration limits; :meth:`tick` checks the speed limit af
   kernel, earlier ones finish with theirs, so the output never steps and reaches the input exactly.
   The kernel's mean delay changes with the retune, so the travelled distance shifts by about
   (change of delay) x (velocity at the change); :attr:`AxisStatus.distance_shift` measures it as
-  :math:`\\int (y - u)\\,dt + \\text{delay}\\cdot u` (zero for a fixed kernel in steady motion).
+  :math:`\\int (out - u)\\,dt + \\text{delay}\\cdot u` (zero for a fixed kernel in steady motion).
 """
 
 from __future__ import annotations
@@ -123,10 +124,10 @@ class CommandSmoother:
     def set_command(self, stamp_ns: int, command: FloatArray | list[float]) -> bool:
         """Queue an operator command (6 components); False if refused (and counted)."""
         try:
-            cmd = tuple(float(c) for c in command)
+            cmd = tuple(map(float, command))
         except (TypeError, ValueError):
             cmd = ()
-        if len(cmd) != 6 or not all(math.isfinite(c) for c in cmd):
+        if len(cmd) != 6 or not all(map(math.isfinite, cmd)):
             self._counts['refused_commands'] += 1
             return False
         last = self._pending[-1][0] if self._pending else self._last_cmd_ns
@@ -240,6 +241,10 @@ class CommandSmoother:
                 ax.kernel = None
                 ax.delay = 0.0
                 ax.y = ax.u
+            elif (step == 0.0 and kernel is ax.kernel and ax.y == ax.u and ax.out == ax.y
+                  and len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)):
+                out[i] = ax.out  # holding still at a steady command: nothing is on its way
+                continue
             else:
                 self._shape(ax, kernel, step, t)
             ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
@@ -287,6 +292,8 @@ class CommandSmoother:
 
         ``d`` is this tick's input increment, already added to ``ax.u``.
         """
+        if kernel is ax.kernel and ax.pipelines:
+            return 0.0  # nothing changed (the common case, every tick)
         extra = 0.0
         if not ax.pipelines:  # from bypass / pass-through / start: carry the remaining gap
             ax.pipelines.append(Pipeline(kernel, self.config.rate_hz, self._ring))
