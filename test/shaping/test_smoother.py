@@ -387,3 +387,17 @@ def test_narrowing_the_range_forgets_an_out_of_range_measurement():
                                                  'max_length_m': 20.0, 'length_timeout_s': 0.0}))
     run(eng, [0.0] * 5, start=30)
     assert eng.status().axes[0].length_m == 5.0
+
+
+@pytest.mark.parametrize('shaper', ['two-piece', 'three-piece', 'zvd', 'four-piece'])
+def test_rests_and_steady_holds_between_moves_keep_lfilter_equality(shaper):
+    """Moves separated by rests and by steady holds long enough for the engine to go idle (and
+    skip ticks) still equal lfilter exactly: no closing event is left behind (regression)."""
+    eng = make(shaper=shaper, cable_length_m=2.0, synchronize_axes=False)
+    taps = fir_taps(eng.config.design(shaper, 2.0), 100.0)
+    n = taps.size + 20
+    u = np.concatenate([np.full(n, 0.7), np.zeros(n), np.full(n, -0.4), np.full(n, 0.3),
+                        np.zeros(n)])
+    y = run(eng, u)[:, 0]
+    assert_allclose(y, lfilter(taps, 1.0, u), atol=1e-12)
+    assert y[-1] == 0.0

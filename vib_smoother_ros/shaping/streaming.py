@@ -191,8 +191,13 @@ class Pipeline:
         return d
 
     def idle(self, t: int) -> bool:
-        """True once nothing pushed before tick ``t`` is still on its way."""
-        return t > self.busy_until
+        """True once nothing pushed before tick ``t`` is still on its way.
+
+        ``busy_until`` is the last tick with output; a box stage's closing event (its rate
+        returning to zero) comes one tick later, so idle starts one tick after that: only then
+        are the rings empty and the running sums zero, and ticks may be skipped.
+        """
+        return t > self.busy_until + 1
 
     def settle(self) -> None:
         """Clear the running sums once idle (their exact value is then zero)."""
