@@ -10,6 +10,7 @@ mpl.use('Agg')
 import matplotlib.pyplot as plt
 import numpy as np
 
+from vib_smoother_ros.params import AXES
 from vib_smoother_ros.shaping.analysis import damping_curve, sensitivity_curve
 
 if TYPE_CHECKING:
@@ -48,11 +49,10 @@ def plot_runs(runs: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]], path: 
               title: str, swing_unit: str = 'rad') -> None:
     """Command (every active axis) and swing over time for one or more runs, stacked."""
     fig, (ac, asw) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
-    axes_names = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'angular.z')
     for label, t, cmd, swing in runs:
         active = [i for i in range(6) if np.any(cmd[:, i] != 0.0)]
         for i in active:
-            ac.step(t, cmd[:, i], where='post', label=f'{label}: {axes_names[i]}')
+            ac.step(t, cmd[:, i], where='post', label=f'{label}: {AXES[i]}')
         asw.plot(t, swing, label=label)
     ac.set_ylabel('command to the drive')
     ac.legend(fontsize=8)

@@ -17,7 +17,7 @@ from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable, Iterator
+    from collections.abc import Iterable, Iterator, Sequence
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -91,6 +91,18 @@ def encode(obj: Any, msgtype: str) -> bytes:
 def msg_class(msgtype: str) -> Any:
     """The typestore class for a type name (``geometry_msgs/msg/Twist``)."""
     return TYPESTORE.types[msgtype]
+
+
+def twist_msg(vec: Sequence[float]) -> object:
+    """A typestore Twist from a 6-vector."""
+    v3 = msg_class('geometry_msgs/msg/Vector3')
+    return msg_class(TWIST)(linear=v3(x=float(vec[0]), y=float(vec[1]), z=float(vec[2])),
+                            angular=v3(x=float(vec[3]), y=float(vec[4]), z=float(vec[5])))
+
+
+def float64_msg(x: float) -> object:
+    """A typestore Float64."""
+    return msg_class(FLOAT64)(data=float(x))
 
 
 class BagWriter:

@@ -27,11 +27,12 @@ from vib_smoother_ros.bags.io import (
     TWIST,
     BagError,
     decode,
+    float64_msg,
     msg_class,
     open_writer,
     read_messages,
+    twist_msg,
 )
-from vib_smoother_ros.bags.scenarios import float64_msg, twist_msg
 from vib_smoother_ros.plants.registry import make_plant, plant_defaults
 from vib_smoother_ros.plants.simulate import step
 from vib_smoother_ros.shaping.config import SmootherConfig
@@ -125,12 +126,9 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
     first_len = next((decode(m).data for m in msgs if m.topic == '/cable_length'), None)
     plant = None
     if plant_model is not None:
-        pp = load_section(params_file, 'plant')
-        pp = {k: v for k, v in pp.items() if k not in ('model', 'rate_hz', 'publish_clock',
-                                                       'use_stamped')}
-        if pp and load_section(params_file, 'plant').get('model') != plant_model:
-            pp = {}
-        pp = {k: v for k, v in pp.items() if k in plant_defaults(plant_model)}
+        section = load_section(params_file, 'plant')  # a section for another plant is ignored
+        known = plant_defaults(plant_model) if section.get('model') == plant_model else {}
+        pp = {k: v for k, v in section.items() if k in known}
         if first_len is not None and 'cable_length_m' in plant_defaults(plant_model):
             pp['cable_length_m'] = float(first_len)
         plant = make_plant(plant_model, pp)

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from vib_smoother_ros.bags.io import BagError, decode, read_messages
+from vib_smoother_ros.params import AXES
 from vib_smoother_ros.plants.metrics import move_metrics, reduction
 
 if TYPE_CHECKING:
@@ -170,15 +171,14 @@ def plot_report(report_: Report, png: str) -> None:
     t_op, op = report_.operator
     runs = report_.runs
     fig, axs = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
-    axes_names = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'angular.z')
     used = [i for i in range(6) if np.any(op[:, i] != 0.0)]
     for i in used:
         axs[0].step(t_op, op[:, i], where='post', color='k', lw=1.0,
-                    label=f'operator {axes_names[i]}')
+                    label=f'operator {AXES[i]}')
     for r in runs:
         for i in used:
             axs[0].plot(r.t_cmd, r.cmd[:, i], lw=1.6, label=f'{r.prefix or "smoothed"} '
-                        f'{axes_names[i]}')
+                        f'{AXES[i]}')
         axs[1].plot(r.t_swing, r.swing, lw=1.4, label=r.prefix or 'replay')
         if np.any(np.isfinite(r.cable)):
             axs[2].plot(r.t_swing, r.cable, lw=1.4, label=r.prefix or 'replay')

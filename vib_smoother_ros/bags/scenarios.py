@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vib_smoother_ros.bags.io import FLOAT64, TWIST, msg_class, open_writer
+from vib_smoother_ros.bags.io import FLOAT64, TWIST, float64_msg, open_writer, twist_msg
 
 if TYPE_CHECKING:
     from vib_smoother_ros.shaping.kernels import FloatArray
@@ -108,18 +108,6 @@ def scenarios(long_hours: float | None = None) -> list[Scenario]:
         Scenario('link_rotation', 'flexible_link', 'joint rotation back and forth',
                  _profile(10.0, (1.0, 2.5, 5, 1.0), (4.0, 5.5, 5, -1.0)), None),
     ]
-
-
-def twist_msg(vec: FloatArray | list[float]) -> object:
-    """A typestore Twist from a 6-vector."""
-    v3 = msg_class('geometry_msgs/msg/Vector3')
-    return msg_class(TWIST)(linear=v3(x=float(vec[0]), y=float(vec[1]), z=float(vec[2])),
-                            angular=v3(x=float(vec[3]), y=float(vec[4]), z=float(vec[5])))
-
-
-def float64_msg(x: float) -> object:
-    """A typestore Float64."""
-    return msg_class(FLOAT64)(data=float(x))
 
 
 def write_scenario(s: Scenario, out_dir: Path) -> Path:

@@ -285,7 +285,6 @@ class CommandSmoother:
             pipelines[:-1] = [p for p in pipelines[:-1] if not p.idle(t)]
         if d == 0.0 and len(pipelines) == 1 and last.idle(t):
             ax.y = ax.u  # drained: the shaped value equals the held input exactly
-            last.settle()
 
     def _retune(self, ax: _Axis, kernel: Kernel, d: float) -> float:
         """Make ``kernel`` the one in force; returns an extra increment to push (mode switch).

@@ -76,9 +76,6 @@ class _BoxStage:
             self.hi = s
         return self.hi + self.lo
 
-    def reset_rate(self) -> None:
-        self.hi = self.lo = 0.0
-
 
 class _TapStage:
     """Any other factor: its non-zero taps scattered into a ring of pending output increments."""
@@ -111,9 +108,6 @@ class _TapStage:
         x = float(self.ring[k])
         self.ring[k] = 0.0
         return x
-
-    def reset_rate(self) -> None:
-        """Nothing to reset: a tap stage holds no running state besides its ring."""
 
 
 Stage = _BoxStage | _TapStage
@@ -198,8 +192,3 @@ class Pipeline:
         are the rings empty and the running sums zero, and ticks may be skipped.
         """
         return t > self.busy_until + 1
-
-    def settle(self) -> None:
-        """Clear the running sums once idle (their exact value is then zero)."""
-        for stage in self.stages:
-            stage.reset_rate()
