@@ -73,6 +73,12 @@ class Harness:
     def engine_value(self, key):
         return self.axis_value('engine', key)
 
+    def tuned_to(self, length):
+        """Publish a cable length; True once the design is the pendulum at that length."""
+        self.length.publish(Float64(data=length))
+        f = self.axis_value('linear.x', 'frequency_hz')
+        return f is not None and abs(float(f) - math.sqrt(9.81 / length) / (2 * math.pi)) < 1e-4
+
 
 def offline_step_response(values, vx, n):
     driver = Driver(SmootherConfig.from_mapping({**BASE, **values}))
@@ -115,14 +121,7 @@ def test_step_comes_out_shaped_sample_by_sample(ros, procs):
 def test_cable_length_topic_retunes(ros, procs):
     """A cable_length measurement retunes the design (diagnostics report the new frequency)."""
     h = Harness(ros, procs, {'max_length_rate_mps': 100.0})
-    target = math.sqrt(9.81 / 4.0) / (2 * math.pi)
-
-    def tuned():
-        h.length.publish(Float64(data=4.0))
-        f = h.axis_value('linear.x', 'frequency_hz')
-        return f is not None and abs(float(f) - target) < 1e-4
-
-    ros.spin_until(tuned, 10.0, 'a retune to 4 m')
+    ros.spin_until(lambda: h.tuned_to(4.0), 10.0, 'a retune to 4 m')
 
 
 @pytest.mark.ros
@@ -132,14 +131,7 @@ def test_cable_length_m_set_while_a_stream_is_live_says_it_has_no_effect(ros, pr
     h = Harness(ros, procs, {'max_length_rate_mps': 100.0})
     client = AsyncParameterClient(ros.node, 'smoother')
     ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
-    target = math.sqrt(9.81 / 4.0) / (2 * math.pi)
-
-    def measured():
-        h.length.publish(Float64(data=4.0))
-        f = h.axis_value('linear.x', 'frequency_hz')
-        return f is not None and abs(float(f) - target) < 1e-4
-
-    ros.spin_until(measured, 10.0, 'the measured length in force')
+    ros.spin_until(lambda: h.tuned_to(4.0), 10.0, 'the measured length in force')
     fut = client.set_parameters([Parameter('cable_length_m', value=9.0)])
     ros.spin_until(fut.done, 10.0, 'set_parameters')
     assert fut.result().results[0].successful
@@ -150,7 +142,7 @@ def test_cable_length_m_set_while_a_stream_is_live_says_it_has_no_effect(ros, pr
                    and 'cable_length_m ignored' in s.message for s in h.diag[-1].status)
 
     ros.spin_until(flagged, 10.0, 'WARN "cable_length_m ignored" in diagnostics')
-    assert abs(float(h.axis_value('linear.x', 'frequency_hz')) - target) < 1e-4
+    assert h.tuned_to(4.0)  # still designed at the measured length
     ros.spin_until(lambda: 'has no effect while the cable_length stream is live'
                    in procs.log('smoother'), 5.0, 'the WARN line')
 

@@ -180,6 +180,19 @@ class Driver:
         """A validated new configuration, in force from the next tick at or after the stamp."""
         self._push(stamp_ns, 'config', config)
 
+    def submit(self, stamp_ns: int, kind: str, payload: Any) -> None:
+        """One queued input as (kind, payload) in the form the methods above store it
+        (:func:`run_offline`'s events); the e-stop, which acts at once, is :meth:`estop`.
+
+        Raises
+        ------
+        ValueError
+            For an unknown kind, or ``estop``.
+        """
+        if kind not in _RANK:
+            raise ValueError(f'unknown input kind {kind!r}; valid: {", ".join(ORDER)}')
+        self._push(stamp_ns, kind, payload)
+
     def estop(self, stamp_ns: int, engaged: bool) -> FloatArray:
         """E-stop input, acted on at once; returns the command to send now (zero if engaged)."""
         self._apply_until(stamp_ns)
@@ -417,17 +430,8 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
             if kind == 'estop':
                 zero = driver.estop(stamp, bool(payload))
                 on_tick(Tick(stamp, zero, np.zeros(6), ticks=0))
-            elif kind == 'command':
-                driver.command(stamp, payload)
-            elif kind == 'length':
-                driver.length(stamp, *payload)
-            elif kind == 'position':
-                driver.position(stamp, *payload)
-            elif kind == 'swing':
-                driver.swing(stamp, payload)
-            elif kind == 'move':
-                axis, value, absolute = payload
-                driver.move(stamp, axis, value, absolute=absolute)
+            else:
+                driver.submit(stamp, kind, payload)
             nxt = next(it, None)
         on_tick(driver.tick(now))
         if progress is not None and k % report_every == 0:

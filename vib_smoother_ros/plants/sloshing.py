@@ -239,13 +239,24 @@ class PendulumSloshingParams(LiquidParams):
             raise ParamError('pendulum_sloshing models a rectangular container')
 
 
+class _SloshPendulum:
+    """The first slosh mode as a pendulum: mass m_1, length g/omega_1^2 (the coupled plants)."""
+
+    def __init__(self, params: LiquidParams) -> None:
+        self.p = params
+        self.drive = params.drive
+        (self.mode,) = params.modes(1)
+        self.m_s = self.mode.mass_kg
+        self.l_s = G / self.mode.omega**2
+
+
 def _solve2(a11: float, a12: float, a22: float, r1: float, r2: float) -> tuple[float, float]:
     """The symmetric 2 x 2 system [[a11, a12], [a12, a22]] x = r, by Cramer's rule."""
     det = a11 * a22 - a12 * a12
     return (r1 * a22 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
 
 
-class PendulumSloshing:
+class PendulumSloshing(_SloshPendulum):
     r"""Crane-hung container: the cable pendulum and the first slosh mode (module docstring).
 
     With :math:`m_0` the container and non-sloshing liquid at distance :math:`l`, the slosh
@@ -268,12 +279,8 @@ class PendulumSloshing:
     state_labels = ('trolley', 'trolley_v', 'theta', 'theta_rate', 'phi', 'phi_rate')
 
     def __init__(self, params: PendulumSloshingParams) -> None:
-        self.p = p = params
-        self.drive = p.drive
-        (mode,) = p.modes(1)
-        self.mode = mode
-        self.m_s = mode.mass_kg
-        self.l_s = G / mode.omega**2
+        super().__init__(params)
+        p, mode = params, self.mode
         self.m0 = p.container_mass_kg + p.liquid_mass_kg - self.m_s
         ell = p.cable_length_m
         self.l_h = ell - p.hinge_offset_m
@@ -370,7 +377,7 @@ class LinkSloshingParams(LiquidParams):
             raise ParamError('link_sloshing models a rectangular container')
 
 
-class LinkSloshing:
+class LinkSloshing(_SloshPendulum):
     r"""A flexible link carrying a sloshing container at its tip (module docstring).
 
     Tip deflection :math:`w` (modal mass :math:`m_b` of link, container and non-sloshing
@@ -393,12 +400,8 @@ class LinkSloshing:
     state_labels = ('joint', 'joint_rate', 'w', 'w_rate', 'phi', 'phi_rate')
 
     def __init__(self, params: LinkSloshingParams) -> None:
-        self.p = p = params
-        self.drive = p.drive
-        (mode,) = p.modes(1)
-        self.mode = mode
-        self.m_s = mode.mass_kg
-        self.l_s = G / mode.omega**2
+        super().__init__(params)
+        p, mode = params, self.mode
         self.m_b = p.link_modal_mass_kg + p.container_mass_kg + p.liquid_mass_kg - self.m_s
         w_frozen = 2 * math.pi * p.link_frequency_hz
         self.k_b = (self.m_b + self.m_s) * w_frozen**2
