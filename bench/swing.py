@@ -57,6 +57,12 @@ CASES = [
          ('angular.z',), 'link_frequency_hz'),
     Case('quadrotor slung load, 1 m', 'quadrotor_slung_load', {'cable_length_m': 1.0}, 0, 2.0,
          ('linear.x',)),
+    Case('dual crane, bar on 5 m cables', 'dual_crane', {'cable_length_m': 5.0}, 0, 1.0,
+         ('linear.x', 'linear.y')),
+    Case('helicopter slung load, 15 m', 'helicopter_slung_load', {'cable_length_m': 15.0}, 0, 3.0,
+         ('linear.x',)),
+    Case('quadrotor liquid container, 1 m', 'quadrotor_slung_container', {'cable_length_m': 1.0},
+         0, 1.0, ('linear.x',)),
 ]
 
 

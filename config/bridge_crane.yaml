@@ -85,7 +85,7 @@ smoother:
 
 plant:
   ros__parameters:
-    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|quadrotor_slung_load|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
+    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|dual_crane|quadrotor_slung_load|helicopter_slung_load|quadrotor_slung_container|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
     model: "bridge_crane"
     # simulation step and publish rate [Hz] [1.0, 2000.0] (read-only)
     rate_hz: 100.0

@@ -86,7 +86,7 @@ smoother:
 
 plant:
   ros__parameters:
-    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|quadrotor_slung_load|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
+    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|dual_crane|quadrotor_slung_load|helicopter_slung_load|quadrotor_slung_container|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
     model: "link_sloshing"
     # simulation step and publish rate [Hz] [1.0, 2000.0] (read-only)
     rate_hz: 200.0
@@ -100,10 +100,6 @@ plant:
     autostart: true
     # integrate the real time elapsed between ticks (a late tick integrates longer), so the simulation keeps wall time under load (read-only)
     real_time: true
-    # velocity-loop time constant of the joint drive [s] [0.0001, 10.0]
-    drive_time_constant_s: 0.02
-    # acceleration limit of the joint drive [rad/s^2] [0.001, 10000.0]
-    drive_max_acceleration: 50.0
     # rectangular, or cylindrical (tank_length_m is then the diameter) (rectangular|cylindrical)
     tank_shape: "rectangular"
     # container extent along the tip motion [m] [0.01, 100.0]
@@ -114,6 +110,10 @@ plant:
     liquid_mass_kg: 2.0
     # damping ratio of every sloshing mode [-] [0.0, 0.5]
     slosh_damping_ratio: 0.005
+    # velocity-loop time constant of the joint drive [s] [0.0001, 10.0]
+    drive_time_constant_s: 0.02
+    # acceleration limit of the joint drive [rad/s^2] [0.001, 10000.0]
+    drive_max_acceleration: 50.0
     # first bending mode with the liquid frozen [Hz] [0.001, 1000.0]
     link_frequency_hz: 3.0
     # damping ratio of the bending mode [-] [0.0, 0.99]

@@ -86,7 +86,7 @@ smoother:
 
 plant:
   ros__parameters:
-    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|quadrotor_slung_load|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
+    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|dual_crane|quadrotor_slung_load|helicopter_slung_load|quadrotor_slung_container|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
     model: "pendulum_sloshing"
     # simulation step and publish rate [Hz] [1.0, 2000.0] (read-only)
     rate_hz: 100.0
@@ -100,10 +100,14 @@ plant:
     autostart: true
     # integrate the real time elapsed between ticks (a late tick integrates longer), so the simulation keeps wall time under load (read-only)
     real_time: true
-    # velocity-loop time constant of the drives [s] [0.0001, 10.0]
-    drive_time_constant_s: 0.05
-    # acceleration limit of the drives [m/s^2 or rad/s^2] [0.001, 1000.0]
-    drive_max_acceleration: 5.0
+    # suspension point to the centre of mass of container and non-sloshing liquid [m] [0.1, 500.0]
+    cable_length_m: 5.0
+    # empty container mass [kg] [0.001, 1000000.0]
+    container_mass_kg: 100.0
+    # inertia of container and non-sloshing liquid about their centre of mass [kg m^2] [0.0, 10000000.0]
+    container_inertia_kg_m2: 0.0
+    # slosh pendulum hinge above that centre of mass [m] [-10.0, 10.0]
+    hinge_offset_m: 0.0
     # rectangular, or cylindrical (tank_length_m is then the diameter) (rectangular|cylindrical)
     tank_shape: "rectangular"
     # tank extent along linear.x (diameter if cylindrical) [m] [0.01, 100.0]
@@ -114,11 +118,7 @@ plant:
     liquid_mass_kg: 500.0
     # damping ratio of every sloshing mode [-] [0.0, 0.5]
     slosh_damping_ratio: 0.005
-    # trolley to the centre of mass of container and non-sloshing liquid [m] [0.1, 500.0]
-    cable_length_m: 5.0
-    # empty container mass [kg] [0.001, 1000000.0]
-    container_mass_kg: 100.0
-    # inertia of container and non-sloshing liquid about their centre of mass [kg m^2] [0.0, 10000000.0]
-    container_inertia_kg_m2: 0.0
-    # slosh pendulum hinge above that centre of mass [m] [-10.0, 10.0]
-    hinge_offset_m: 0.0
+    # velocity-loop time constant of the drives [s] [0.0001, 10.0]
+    drive_time_constant_s: 0.05
+    # acceleration limit of the drives [m/s^2 or rad/s^2] [0.001, 1000.0]
+    drive_max_acceleration: 5.0

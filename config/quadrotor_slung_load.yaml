@@ -89,7 +89,7 @@ smoother:
 
 plant:
   ros__parameters:
-    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|quadrotor_slung_load|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
+    # the plant to simulate (bridge_crane|double_pendulum|distributed_payload|tower_crane|dual_crane|quadrotor_slung_load|helicopter_slung_load|quadrotor_slung_container|flexible_link|sloshing_tank|pendulum_sloshing|link_sloshing) (read-only)
     model: "quadrotor_slung_load"
     # simulation step and publish rate [Hz] [1.0, 2000.0] (read-only)
     rate_hz: 100.0
@@ -105,10 +105,6 @@ plant:
     real_time: true
     # vehicle mass [kg] [0.001, 100000.0]
     vehicle_mass_kg: 1.5
-    # slung load mass [kg] [0.001, 100000.0]
-    load_mass_kg: 0.3
-    # cable length, vehicle centre of mass to load [m] [0.01, 200.0]
-    cable_length_m: 1.0
     # time constant of the model-following attitude loop [s] [0.001, 10.0]
     attitude_time_constant_s: 0.1
     # outer velocity loop: tilt = dv/(g tau) [s] [0.001, 10000000.0]
@@ -117,5 +113,9 @@ plant:
     max_tilt_rad: 0.5
     # thrust limit [N] [0.001, 10000000.0]
     max_thrust_n: 60.0
+    # slung load mass [kg] [0.001, 100000.0]
+    load_mass_kg: 0.3
+    # cable length, vehicle centre of mass to load [m] [0.01, 200.0]
+    cable_length_m: 1.0
     # motion in the x-z plane only (y commands ignored)
     planar: false

@@ -21,10 +21,8 @@ from vib_smoother_ros.plants.registry import PLANTS
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = sorted(p for p in (ROOT / 'bags').iterdir() if p.is_dir())
-PLANT_OF = {'bridge_crane': 'bridge_crane', 'double_pendulum_crane': 'double_pendulum',
-            'tower_crane': 'tower_crane', 'quadrotor_slung_load': 'quadrotor_slung_load',
-            'flexible_link': 'flexible_link', 'sloshing_tank': 'sloshing_tank',
-            'pendulum_sloshing': 'pendulum_sloshing', 'link_sloshing': 'link_sloshing'}
+PLANT_OF = {p.stem: yaml.safe_load(p.read_text())['plant']['ros__parameters']['model']
+            for p in (ROOT / 'config').glob('*.yaml')}  # shipped config -> its plant
 
 
 def read_messages(path, topics=None):

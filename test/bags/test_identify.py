@@ -32,11 +32,25 @@ CASES = {
     'distributed_payload': ({}, None, 'linear.x', 0.3, 0.005, 50.0),
     'tower_crane': ({'cable_length_m': 10.0, 'hook_offset_m': 0.4, 'damping_per_s': 0.02,
                      **WIND}, [10.0, 14.0], 'linear.x', 0.3, 0.005, 50.0),
+    'dual_crane': ({'damping_per_s': 0.02, 'planar': True}, [5.0, 8.0], 'linear.x', 0.3, 0.005,
+                   50.0),
     'quadrotor_slung_load': ({}, None, 'linear.x', 0.5, 0.005, 50.0),
+    'helicopter_slung_load': ({}, None, 'linear.x', 2.0, 0.005, 50.0),
+    'quadrotor_slung_container': ({}, None, 'linear.x', 0.5, 0.005, 50.0),
     'flexible_link': ({'frequency_hz': 5.0}, None, 'angular.z', 0.5, 5e-6, 200.0),  # [m]
     'sloshing_tank': ({'slosh_damping_ratio': 0.01}, None, 'linear.x', 0.1, 0.001, 50.0),  # [m]
     'pendulum_sloshing': ({}, None, 'linear.x', 0.3, 0.005, 50.0),
     'link_sloshing': ({}, None, 'angular.z', 0.2, 5e-6, 200.0),  # [m]
+}
+
+# Where identify falls short today (strict: the test fails once the limit is gone).
+LIMITS = {
+    'dual_crane': 'the rating model under-predicts one move\'s residual after a hoist (0.026 vs '
+                  '0.043 rad); frequency and damping are within their bounds',
+    'helicopter_slung_load': 'the slow velocity-loop mode (0.33 1/s) is in the free swing and '
+                             'not in the fit model: frequency 0.7-1 % low',
+    'quadrotor_slung_container': 'damping 0.045 against 0.039 (the vehicle loop\'s coupling); '
+                                 'frequency within 0.2 %',
 }
 
 
@@ -61,20 +75,22 @@ def truth(name, params, length):
     return modes(make_plant(name, {**params, **extra})).oscillatory
 
 
-def test_identify_accuracy_on_every_plant(case):
+def test_identify_accuracy_on_every_plant(case, request):
     """Frequency within 0.5 %, damping within 0.005, rigging offset within 5 cm, second mode
     (double pendulum) within 0.5 %, from four moves at two cable lengths (one for plants
     whose cable is fixed, none for the link)."""
     name, params, lengths, axis, bag = case
+    if name in LIMITS:
+        request.applymarker(pytest.mark.xfail(reason=LIMITS[name], strict=True))
     ident = identify([bag], axis=axis)
     median = None if lengths is None else float(np.median(lengths))
     (f1, z1), *rest = truth(name, params, median)
     assert ident.frequency_hz == pytest.approx(f1, rel=0.005)
     assert abs(ident.damping_ratio - z1) <= 0.005
     assert len(ident.segments) >= 2
-    if name in ('bridge_crane', 'tower_crane'):
+    if name in ('bridge_crane', 'tower_crane', 'dual_crane'):
         assert ident.tuning == 'pendulum'
-        assert abs(ident.rigging_offset_m - params['hook_offset_m']) <= 0.05
+        assert abs(ident.rigging_offset_m - params.get('hook_offset_m', 0.0)) <= 0.05
     elif name == 'double_pendulum':
         assert ident.tuning == 'double_pendulum'
         assert ident.second_frequency_hz == pytest.approx(rest[0][0], rel=0.005)

@@ -5,32 +5,39 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import rclpy
 import yaml
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
 
 from vib_smoother_ros.engine.config import SPECS
 from vib_smoother_ros.engine.settings import NODE_SPECS
 from vib_smoother_ros.nodes.plant_node import PlantNode
 from vib_smoother_ros.nodes.smoother_node import SmootherNode
+from vib_smoother_ros.plants.registry import PLANT_NAMES
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = sorted((ROOT / 'config').glob('*.yaml'))
-MACHINES = {'bridge_crane', 'double_pendulum_crane', 'tower_crane', 'quadrotor_slung_load',
-            'flexible_link', 'sloshing_tank', 'pendulum_sloshing', 'link_sloshing'}
+MODELS = {yaml.safe_load(p.read_text())['plant']['ros__parameters']['model'] for p in CONFIGS}
 
 
 def test_one_config_per_machine_type():
-    """config/ has a ready file for each machine type."""
-    assert {p.stem for p in CONFIGS} == MACHINES
+    """config/ has a ready file for each machine type: every plant but the slung beam, a
+    bridge crane's load (bridge_crane.yaml with its model changed)."""
+    assert sorted(MODELS) == sorted(set(PLANT_NAMES) - {'distributed_payload'})
 
 
 @pytest.mark.ros
 @pytest.mark.parametrize('path', CONFIGS, ids=lambda p: p.stem)
 def test_config_loads_into_real_nodes_and_every_key_is_declared(path, domain):
-    """Both sections load into real nodes; every key is a declared parameter; all documented."""
+    """Both sections load into real nodes; every key is a declared parameter; all documented;
+    the plant node then runs its model and publishes finite joint states."""
     data = yaml.safe_load(path.read_text())
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain)
@@ -44,6 +51,10 @@ def test_config_loads_into_real_nodes_and_every_key_is_declared(path, domain):
             for key, value in data[section]['ros__parameters'].items():
                 got = node.get_parameter(key).value
                 assert list(got) == value if isinstance(value, list) else got == value
+            if cls is PlantNode:
+                states = first_joint_states(node, ctx)
+                assert states, f'{path.name}: plant_node published no joint state'
+                assert np.all(np.isfinite(states[-1].position))
             node.destroy_node()
     finally:
         ctx.try_shutdown()
@@ -51,6 +62,22 @@ def test_config_loads_into_real_nodes_and_every_key_is_declared(path, domain):
     for spec in (*SPECS, *NODE_SPECS):  # documented: each smoother parameter with its comment
         assert f'    {spec.name}: ' in text
         assert spec.description in text
+
+
+def first_joint_states(node, ctx, timeout_s=10.0):
+    """Spin the node with a probe until it has published a JointState (or the timeout)."""
+    got = []
+    probe = rclpy.create_node('probe', context=ctx)
+    probe.create_subscription(JointState, 'joint_states', got.append, qos_profile_sensor_data)
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    executor.add_node(probe)
+    deadline = time.monotonic() + timeout_s
+    while not got and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+    executor.shutdown()
+    probe.destroy_node()
+    return got
 
 
 def console_scripts():

@@ -109,6 +109,21 @@ def scenarios(long_hours: float | None = None) -> list[Scenario]:
                  _profile(25.0, (2.0, 8.0, 0, 2.0)), _constant_length(25.0, 1.0)),
         Scenario('link_rotation', 'flexible_link', 'joint rotation back and forth',
                  _profile(10.0, (1.0, 2.5, 5, 1.0), (4.0, 5.5, 5, -1.0)), None),
+        Scenario('dual_travel', 'dual_crane', 'dual crane: along the bar, then across it',
+                 _profile(50.0, (2.0, 12.0, 0, 0.8), (24.0, 32.0, 1, 0.6)),
+                 _constant_length(50.0, 5.0)),
+        Scenario('helicopter_transport', 'helicopter_slung_load',
+                 'helicopter carrying a load 60 m', _profile(60.0, (2.0, 22.0, 0, 3.0)),
+                 _constant_length(60.0, 15.0)),
+        Scenario('container_flight', 'quadrotor_slung_container',
+                 'quadrotor carrying a liquid container 6 m', _profile(25.0, (2.0, 8.0, 0, 1.0)),
+                 None),
+        Scenario('tank_transfer', 'sloshing_tank', 'a liquid tank moved 1 m and back',
+                 _profile(30.0, (2.0, 7.0, 0, 0.2), (15.0, 20.0, 0, -0.2)), None),
+        Scenario('container_crane', 'pendulum_sloshing', 'a crane-hung liquid container moved 5 m',
+                 _profile(40.0, (2.0, 12.0, 0, 0.5)), None),
+        Scenario('container_link', 'link_sloshing', 'a link carrying a liquid container, and back',
+                 _profile(10.0, (1.0, 2.5, 5, 0.2), (4.0, 5.5, 5, -0.2)), None),
     ]
 
 

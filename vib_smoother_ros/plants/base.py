@@ -47,6 +47,13 @@ def swing_of(positions: Mapping[str, float]) -> float:
     return math.atan(math.hypot(tx, ty))
 
 
+def angle_and_rate(r: FloatArray, rd: FloatArray, k: int) -> tuple[float, float]:
+    """Angle atan2(r_k, -r_z) of a vector from the downward vertical, and its rate."""
+    h2 = r[k] * r[k] + r[2] * r[2]
+    return (math.atan2(r[k], -r[2]),
+            (rd[k] * -r[2] + r[k] * rd[2]) / h2 if h2 > 0.0 else 0.0)
+
+
 @dataclass(frozen=True, slots=True)
 class DriveParams:
     """Parameters of the velocity drives a plant's axes move through (mixed into each plant's)."""

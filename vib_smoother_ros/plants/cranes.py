@@ -1,4 +1,4 @@
-r"""Cranes and slung loads as cable-constrained point masses (:mod:`.particles`).
+r"""Cranes as cable-constrained point masses (:mod:`.particles`).
 
 * :class:`BridgeCrane` -- trolley (``linear.x``) and bridge (``linear.y``) carry the suspension
   point; the hoist (``linear.z``, up positive) changes the cable length; one load (single
@@ -7,9 +7,6 @@ r"""Cranes and slung loads as cable-constrained point masses (:mod:`.particles`)
 * :class:`TowerCrane` -- slewing (``angular.z``) and trolley travel along the jib (``linear.x``)
   carry the suspension point at :math:`r(\cos\gamma, \sin\gamma, 0)`; swing is reported in the
   rotating jib frame (radial, tangential), where the centrifugal and Coriolis couplings appear.
-* :class:`QuadrotorSlungLoad` -- a vehicle tracks a velocity command through a model-following
-  attitude loop (first order, time constant ``attitude_time_constant_s``, tilt and thrust limits);
-  the load hangs from its centre of mass and pulls back on it.
 
 Swing angles are measured from the downward vertical: ``swing_x`` = atan2(r_x, -r_z) for the
 vector r from the suspension point to the payload, and likewise in y (the swing measure of
@@ -24,8 +21,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vib_smoother_ros.params import check, param
-from vib_smoother_ros.plants.base import DriveParams, Joints, VelocityDrive
+from vib_smoother_ros.params import param
+from vib_smoother_ros.plants.base import DriveParams, Joints, VelocityDrive, angle_and_rate
 from vib_smoother_ros.plants.particles import Cable, accelerations
 from vib_smoother_ros.types import G
 
@@ -88,13 +85,6 @@ class TowerCraneParams(LoadParams):
                                         lo=1e-4, hi=10.0)
     slew_max_acceleration: float = param(0.5, 'acceleration limit of the slew drive [rad/s^2]',
                                          lo=1e-4, hi=100.0)
-
-
-def _angle_and_rate(r: FloatArray, rd: FloatArray, k: int) -> tuple[float, float]:
-    """Angle atan2(r_k, -r_z) of a vector from the downward vertical, and its rate."""
-    h2 = r[k] * r[k] + r[2] * r[2]
-    return (math.atan2(r[k], -r[2]),
-            (rd[k] * -r[2] + r[k] * rd[2]) / h2 if h2 > 0.0 else 0.0)
 
 
 class _Suspended:
@@ -212,14 +202,14 @@ class _Suspended:
         p, v = self._particles(x)
         s, sd = self._pivot(x)
         r, rd = p[-1] - s, v[-1] - sd
-        out = {'swing_x': _angle_and_rate(r, rd, 0), 'swing_y': _angle_and_rate(r, rd, 1),
+        out = {'swing_x': angle_and_rate(r, rd, 0), 'swing_y': angle_and_rate(r, rd, 1),
                'cable': (float(x[self._cable_index]), float(x[self._cable_index + 1]))}
         if self.n == 2:
             r, rd = p[0] - s, v[0] - sd
-            hx, hy = _angle_and_rate(r, rd, 0), _angle_and_rate(r, rd, 1)
+            hx, hy = angle_and_rate(r, rd, 0), angle_and_rate(r, rd, 1)
             out['hook_swing_x'], out['hook_swing_y'] = hx, hy
             r, rd = p[1] - p[0], v[1] - v[0]  # the rigging, relative to the hook cable (URDF)
-            rx, ry = _angle_and_rate(r, rd, 0), _angle_and_rate(r, rd, 1)
+            rx, ry = angle_and_rate(r, rd, 0), angle_and_rate(r, rd, 1)
             out['rigging_swing_x'] = (rx[0] - hx[0], rx[1] - hx[1])
             out['rigging_swing_y'] = (ry[0] - hy[0], ry[1] - hy[1])
             out['rigging'] = (self._lengths[1], 0.0)
@@ -299,97 +289,3 @@ class TowerCrane(_Suspended):
         return {'slew': (float(x[0]), float(x[2])), 'radius': (float(x[1]), float(x[3])),
                 'swing_radial': (radial, (rf - rb) / (2 * h)),
                 'swing_tangential': (tangential, (tf - tb) / (2 * h)), **self._load_joints(x)}
-
-
-@dataclass(frozen=True, slots=True)
-class QuadrotorParams:
-    """Vehicle, load and loops of a quadrotor with a slung load (SI units)."""
-
-    vehicle_mass_kg: float = param(1.5, 'vehicle mass [kg]', lo=1e-3, hi=1e5)
-    load_mass_kg: float = param(0.3, 'slung load mass [kg]', lo=1e-3, hi=1e5)
-    cable_length_m: float = param(1.0, 'cable length, vehicle centre of mass to load [m]',
-                                  lo=0.01, hi=200.0)
-    attitude_time_constant_s: float = param(0.1, 'time constant of the model-following '
-                                            'attitude loop [s]', lo=1e-3, hi=10.0)
-    velocity_time_constant_s: float = param(1.0, 'outer velocity loop: tilt = dv/(g tau) [s]',
-                                            lo=1e-3, hi=1e7)
-    max_tilt_rad: float = param(0.5, 'tilt limit of the attitude command [rad]', lo=1e-3,
-                                hi=1.5)
-    max_thrust_n: float = param(60.0, 'thrust limit [N]', lo=1e-3, hi=1e7)
-    planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
-
-    def __post_init__(self) -> None:
-        check(self)
-
-
-class QuadrotorSlungLoad:
-    """Quadrotor tracking a velocity command through its attitude loop, with a slung load."""
-
-    name = 'quadrotor_slung_load'
-    state_labels = ('x', 'y', 'z', 'vx', 'vy', 'vz', 'pitch', 'roll',
-                    'load_x', 'load_y', 'load_z', 'load_vx', 'load_vy', 'load_vz')
-
-    def __init__(self, params: QuadrotorParams) -> None:
-        self.p = params
-        self.inv_mass = np.array([1.0 / params.vehicle_mass_kg, 1.0 / params.load_mass_kg])
-
-    def initial_state(self) -> FloatArray:
-        """Hovering at 10 m with the load hanging still."""
-        x = np.zeros(14)
-        x[2] = 10.0
-        x[10] = 10.0 - self.p.cable_length_m
-        return x
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Vehicle and load accelerations; attitude follows its first-order reference model."""
-        p = self.p
-        m_tot = p.vehicle_mass_kg + p.load_mass_kg
-        vy_cmd = 0.0 if p.planar else float(command[1])
-        pitch_cmd = np.clip((command[0] - x[3]) / (G * p.velocity_time_constant_s),
-                            -p.max_tilt_rad, p.max_tilt_rad)
-        roll_cmd = np.clip(-(vy_cmd - x[4]) / (G * p.velocity_time_constant_s),
-                           -p.max_tilt_rad, p.max_tilt_rad)
-        pitch, roll = x[6], x[7]
-        c = math.cos(pitch) * math.cos(roll)
-        thrust = min(max(m_tot * (G + (command[2] - x[5]) / p.velocity_time_constant_s) / c, 0.0),
-                     p.max_thrust_n)
-        b = np.array([math.sin(pitch) * math.cos(roll), -math.sin(roll), c])
-        pos = np.vstack([x[0:3], x[8:11]])
-        vel = np.vstack([x[3:6], x[11:14]])
-        free = np.zeros((2, 3))
-        free[0] = thrust * b / p.vehicle_mass_kg
-        free[:, 2] -= G
-        acc = accelerations(pos, vel, self.inv_mass, free,
-                            [Cable(1, 0, p.cable_length_m)])
-        att = [(pitch_cmd - pitch) / p.attitude_time_constant_s,
-               0.0 if p.planar else (roll_cmd - roll) / p.attitude_time_constant_s]
-        return np.concatenate([x[3:6], acc[0], att, x[11:14], acc[1]])
-
-    def swing(self, x: FloatArray) -> float:
-        """The swing measure: the load seen from the vehicle [rad]."""
-        r = x[8:11] - x[0:3]
-        return math.atan2(math.hypot(r[0], r[1]), -r[2])
-
-    def energy(self, x: FloatArray) -> float:
-        """Kinetic plus potential energy of vehicle and load [J]."""
-        p = self.p
-        return float(0.5 * p.vehicle_mass_kg * x[3:6] @ x[3:6] + 0.5 * p.load_mass_kg
-                     * x[11:14] @ x[11:14] + G * (p.vehicle_mass_kg * x[2] + p.load_mass_kg
-                                                  * x[10]))
-
-    def cable_length(self, x: FloatArray) -> float | None:
-        """The (fixed) cable length [m]."""
-        return self.p.cable_length_m
-
-    def payload_position(self, x: FloatArray) -> tuple[float, float, float] | None:
-        """The load's position [m]."""
-        return float(x[8]), float(x[9]), float(x[10])
-
-    def joints(self, x: FloatArray, command: FloatArray) -> Joints:
-        """Vehicle position and attitude, and the load's swing seen from the vehicle."""
-        d = self.rhs(0.0, x, command)
-        r, rd = x[8:11] - x[0:3], x[11:14] - x[3:6]
-        return {'x': (float(x[0]), float(x[3])), 'y': (float(x[1]), float(x[4])),
-                'z': (float(x[2]), float(x[5])), 'pitch': (float(x[6]), float(d[6])),
-                'roll': (float(x[7]), float(d[7])), 'swing_x': _angle_and_rate(r, rd, 0),
-                'swing_y': _angle_and_rate(r, rd, 1)}

@@ -12,15 +12,21 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Final
 
 from vib_smoother_ros.params import ParamError, Value, build, defaults, specs_of
+from vib_smoother_ros.plants.aerial import (
+    HelicopterParams,
+    QuadrotorContainer,
+    QuadrotorContainerParams,
+    QuadrotorParams,
+    QuadrotorSlungLoad,
+)
 from vib_smoother_ros.plants.cranes import (
     BridgeCrane,
     DoublePendulumParams,
     LoadParams,
-    QuadrotorParams,
-    QuadrotorSlungLoad,
     TowerCrane,
     TowerCraneParams,
 )
+from vib_smoother_ros.plants.dual import DualCrane, DualCraneParams
 from vib_smoother_ros.plants.link import FlexibleLink, LinkParams
 from vib_smoother_ros.plants.payload import BeamParams, DistributedPayloadCrane
 from vib_smoother_ros.plants.sloshing import (
@@ -76,9 +82,19 @@ PLANTS: Final[tuple[PlantDef, ...]] = (
              'slew and trolley radius carry the suspension point, hoist',
              ('linear.x', 'linear.z', 'angular.z'),
              ((5, 0.1, {'cable_length_m': 12.0}), (0, 1.0, {'cable_length_m': 12.0}))),
+    PlantDef('dual_crane', DualCraneParams, DualCrane,
+             'two trolleys carry a rigid bar on two cables, one command for both; 3-D or planar',
+             ('linear.x', 'linear.y', 'linear.z'),
+             ((0, 1.0, {}), (1, 1.0, {'trolley_span_m': 6.0}))),
     PlantDef('quadrotor_slung_load', QuadrotorParams, QuadrotorSlungLoad,
              'a quadrotor tracking velocity through its attitude loop, load on a cable',
              ('linear.x', 'linear.y', 'linear.z'), ((0, 1.0, {}),)),
+    PlantDef('helicopter_slung_load', HelicopterParams, QuadrotorSlungLoad,
+             'a helicopter near hover with a slung load: the quadrotor model, its own numbers',
+             ('linear.x', 'linear.y', 'linear.z'), ((0, 3.0, {}),)),
+    PlantDef('quadrotor_slung_container', QuadrotorContainerParams, QuadrotorContainer,
+             'a quadrotor carrying a liquid container on a cable: swing and sloshing (planar)',
+             ('linear.x', 'linear.z'), ((0, 1.0, {}),)),
     PlantDef('flexible_link', LinkParams, FlexibleLink,
              'rotating joint and the bending mode(s) of a flexible link', ('angular.z',),
              ((5, 1.0, {'frequency_hz': 5.0}),)),

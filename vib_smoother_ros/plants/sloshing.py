@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
@@ -87,10 +87,10 @@ def backbone_coefficient(kh: float) -> float:
     return (9.0 / s2**2 - 12.0 / s2 - 3.0 - 2.0 * s2) / 64.0
 
 
-@dataclass(frozen=True, slots=True)
-class LiquidParams(DriveParams):
-    """The tank and its liquid, and the drive that carries it (the base of each sloshing
-    plant's parameters)."""
+@dataclass(frozen=True)
+class LiquidFields:
+    """The tank and its liquid: the fields every sloshing plant's parameters share, whatever
+    carries the tank (a drive, a cable, a link, a vehicle)."""
 
     tank_shape: str = param('rectangular', 'rectangular, or cylindrical (tank_length_m is then '
                             'the diameter)', choices=SHAPES)
@@ -105,6 +105,25 @@ class LiquidParams(DriveParams):
         """The tank's sloshing modes along x (or along ``length_m``)."""
         return slosh_modes(self.tank_shape, length_m or self.tank_length_m, self.liquid_depth_m,
                            self.liquid_mass_kg, count)
+
+
+@dataclass(frozen=True, slots=True)
+class LiquidParams(DriveParams, LiquidFields):
+    """The tank and its liquid, and the drive that carries it."""
+
+
+@dataclass(frozen=True)
+class ContainerFields:
+    """A rectangular container hung on a cable (pendulum sloshing, and the aerial container)."""
+
+    cable_length_m: float = param(5.0, 'suspension point to the centre of mass of container and '
+                                  'non-sloshing liquid [m]', lo=0.1, hi=500.0)
+    container_mass_kg: float = param(100.0, 'empty container mass [kg]', lo=1e-3, hi=1e6)
+    container_inertia_kg_m2: float = param(0.0, 'inertia of container and non-sloshing liquid '
+                                           'about their centre of mass [kg m^2]', lo=0.0,
+                                           hi=1e7)
+    hinge_offset_m: float = param(0.0, 'slosh pendulum hinge above that centre of mass [m]',
+                                  lo=-10.0, hi=10.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -221,17 +240,8 @@ class SloshingTank:
 
 
 @dataclass(frozen=True, slots=True)
-class PendulumSloshingParams(LiquidParams):
+class PendulumSloshingParams(LiquidParams, ContainerFields):
     """A rectangular liquid container hung on a crane cable (planar)."""
-
-    cable_length_m: float = param(5.0, 'trolley to the centre of mass of container and '
-                                  'non-sloshing liquid [m]', lo=0.1, hi=500.0)
-    container_mass_kg: float = param(100.0, 'empty container mass [kg]', lo=1e-3, hi=1e6)
-    container_inertia_kg_m2: float = param(0.0, 'inertia of container and non-sloshing liquid '
-                                           'about their centre of mass [kg m^2]', lo=0.0,
-                                           hi=1e7)
-    hinge_offset_m: float = param(0.0, 'slosh pendulum hinge above that centre of mass [m]',
-                                  lo=-10.0, hi=10.0)
 
     def __post_init__(self) -> None:
         DriveParams.__post_init__(self)
@@ -242,9 +252,8 @@ class PendulumSloshingParams(LiquidParams):
 class _SloshPendulum:
     """The first slosh mode as a pendulum: mass m_1, length g/omega_1^2 (the coupled plants)."""
 
-    def __init__(self, params: LiquidParams) -> None:
+    def __init__(self, params: LiquidFields) -> None:
         self.p = params
-        self.drive = params.drive
         (self.mode,) = params.modes(1)
         self.m_s = self.mode.mass_kg
         self.l_s = G / self.mode.omega**2
@@ -256,7 +265,38 @@ def _solve2(a11: float, a12: float, a22: float, r1: float, r2: float) -> tuple[f
     return (r1 * a22 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
 
 
-class PendulumSloshing(_SloshPendulum):
+class HungContainer(_SloshPendulum):
+    """The constants of a container on a cable with its slosh pendulum (the symbols of
+    :class:`PendulumSloshing`): :math:`m_0, l_h, M_1, c, S, c_d`."""
+
+    p: Any  # LiquidFields and ContainerFields
+
+    def __init__(self, params: Any) -> None:
+        super().__init__(params)
+        p, mode = params, self.mode
+        self.m0 = p.container_mass_kg + p.liquid_mass_kg - self.m_s
+        ell = p.cable_length_m
+        self.l_h = ell - p.hinge_offset_m
+        self.m1 = self.m0 * ell**2 + p.container_inertia_kg_m2 + self.m_s * self.l_h**2
+        self.c = self.m_s * self.l_h * self.l_s
+        self.s = self.m0 * ell + self.m_s * self.l_h
+        self.c_d = 2 * p.slosh_damping_ratio * mode.omega * self.m_s * self.l_s**2
+
+    def hung_energy(self, th: float, thd: float, ph: float, phd: float) -> float:
+        """Kinetic energy relative to the suspension point plus potential energy below it [J]."""
+        kinetic = 0.5 * (self.m0 * self.p.cable_length_m**2
+                         + self.p.container_inertia_kg_m2) * thd**2
+        kinetic += 0.5 * self.m_s * (self.l_h**2 * thd**2 + self.l_s**2 * phd**2
+                                     + 2 * self.l_h * self.l_s * thd * phd * math.cos(th - ph))
+        return float(kinetic - G * self.s * math.cos(th) - G * self.m_s * self.l_s * math.cos(ph))
+
+    def elevation(self, th: float, thd: float, ph: float, phd: float) -> tuple[float, float]:
+        """Free-surface elevation at the container wall, in the container, and its rate [m]."""
+        amp = self.mode.gamma * self.l_s
+        return float(amp * math.sin(ph - th)), float(amp * math.cos(ph - th) * (phd - thd))
+
+
+class PendulumSloshing(HungContainer):
     r"""Crane-hung container: the cable pendulum and the first slosh mode (module docstring).
 
     With :math:`m_0` the container and non-sloshing liquid at distance :math:`l`, the slosh
@@ -280,18 +320,11 @@ class PendulumSloshing(_SloshPendulum):
 
     def __init__(self, params: PendulumSloshingParams) -> None:
         super().__init__(params)
-        p, mode = params, self.mode
-        self.m0 = p.container_mass_kg + p.liquid_mass_kg - self.m_s
-        ell = p.cable_length_m
-        self.l_h = ell - p.hinge_offset_m
-        self.m1 = self.m0 * ell**2 + p.container_inertia_kg_m2 + self.m_s * self.l_h**2
-        self.c = self.m_s * self.l_h * self.l_s
-        self.s = self.m0 * ell + self.m_s * self.l_h
-        self.c_d = 2 * p.slosh_damping_ratio * mode.omega * self.m_s * self.l_s**2
+        self.drive = params.drive
 
     def linear_frequencies(self) -> tuple[float, float]:
         """Both modes [rad/s] from det(K - w^2 M) = 0 of the linearised equations."""
-        return _two_dof(self.m1, self.c, self.m_s * self.l_s**2, self.s * G,
+        return two_dof_frequencies(self.m1, self.c, self.m_s * self.l_s**2, self.s * G,
                         self.m_s * self.l_s * G)
 
     def initial_state(self) -> FloatArray:
@@ -313,22 +346,13 @@ class PendulumSloshing(_SloshPendulum):
         thdd, phdd = _solve2(self.m1, self.c * cos_d, ms_ls * self.l_s, r1, r2)
         return np.array([x[1], a, thd, thdd, phd, phdd])
 
-    def slosh_elevation(self, x: FloatArray) -> float:
-        """Free-surface elevation at the container wall, in the container [m]."""
-        return self.mode.gamma * self.l_s * math.sin(x[4] - x[2])
-
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the cable's angle from the vertical [rad]."""
         return abs(float(x[2]))
 
     def energy(self, x: FloatArray) -> float:
         """Kinetic energy in the trolley frame plus potential energy [J]."""
-        th, thd, ph, phd = x[2], x[3], x[4], x[5]
-        p = self.p
-        kinetic = 0.5 * (self.m0 * p.cable_length_m**2 + p.container_inertia_kg_m2) * thd**2
-        kinetic += 0.5 * self.m_s * (self.l_h**2 * thd**2 + self.l_s**2 * phd**2
-                                     + 2 * self.l_h * self.l_s * thd * phd * math.cos(th - ph))
-        return float(kinetic - G * self.s * math.cos(th) - G * self.m_s * self.l_s * math.cos(ph))
+        return self.hung_energy(*x[2:6])
 
     def cable_length(self, x: FloatArray) -> float | None:
         """The cable, fixed [m]."""
@@ -343,8 +367,7 @@ class PendulumSloshing(_SloshPendulum):
         """Trolley, cable swing, slosh angle in the container and wall elevation."""
         return {'trolley': (float(x[0]), float(x[1])), 'swing_x': (float(x[2]), float(x[3])),
                 'slosh_angle': (float(x[4] - x[2]), float(x[5] - x[3])),
-                'slosh_elevation': (self.slosh_elevation(x), self.mode.gamma * self.l_s
-                                    * math.cos(x[4] - x[2]) * float(x[5] - x[3])),
+                'slosh_elevation': self.elevation(*x[2:6]),
                 'cable': (self.p.cable_length_m, 0.0)}
 
 
@@ -401,6 +424,7 @@ class LinkSloshing(_SloshPendulum):
 
     def __init__(self, params: LinkSloshingParams) -> None:
         super().__init__(params)
+        self.drive = params.drive
         p, mode = params, self.mode
         self.m_b = p.link_modal_mass_kg + p.container_mass_kg + p.liquid_mass_kg - self.m_s
         w_frozen = 2 * math.pi * p.link_frequency_hz
@@ -465,7 +489,7 @@ class LinkSloshing(_SloshPendulum):
                                     self.mode.gamma * self.l_s * math.cos(x[4]) * float(x[5]))}
 
 
-def _two_dof(m11: float, m12: float, m22: float, k11: float, k22: float
+def two_dof_frequencies(m11: float, m12: float, m22: float, k11: float, k22: float
              ) -> tuple[float, float]:
     """Both roots [rad/s] of det(K - w^2 M) = 0, M = [[m11, m12], [m12, m22]], K = diag."""
     a = m11 * m22 - m12 * m12

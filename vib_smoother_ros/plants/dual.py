@@ -1,0 +1,211 @@
+r"""Dual cranes: two trolleys carry a rigid bar on two cables (docs/theory.md 6.6).
+
+**Axes.**  ``linear.x`` drives both trolleys along the bar (in-plane), ``linear.y`` both
+bridges across it (out-of-plane), ``linear.z`` both hoists (up positive): one Twist axis per
+direction for the pair, so one shaping kernel serves both trolleys and they stay synchronised.
+``drive_mismatch`` makes the second trolley's drive slower or faster than the first, which is
+what ``separation_error`` then shows.
+
+**Geometry.**  Trolley :math:`i` at :math:`P_i`, :math:`P_{1,2} = (\mp D/2, 0, 0)` at rest
+(``trolley_span_m`` :math:`D`); the cables, of length :math:`\ell`, hold the bar at
+:math:`c + s_i e` with :math:`s_{1,2} = \mp a/2` (``attach_span_m`` :math:`a`, the bar's ends by
+default): :math:`D = a` is the parallelogram, :math:`D \ne a` a trapezoid.
+
+**The bar** (Newton-Euler for a slender rigid body): centre :math:`c`, unit direction :math:`e`,
+mass :math:`m`, inertia :math:`I = mL^2/12` about any axis across it (spin about its own axis
+carries no energy).  With :math:`q = (c, e)` the kinetic energy is
+:math:`\tfrac12 m|\dot c|^2 + \tfrac12 I|\dot e|^2`, a constant diagonal mass matrix
+:math:`M`; a cable force :math:`f` at :math:`c + s e` is the generalised force :math:`(f, sf)`.
+The constraints :math:`\phi_i = \tfrac12(|d_i|^2 - \ell^2)`, :math:`d_i = c + s_ie - P_i`, and
+:math:`\phi_e = \tfrac12(|e|^2 - 1)`, with Jacobian :math:`J`, give the multipliers from
+
+.. math:: J M^{-1} J^T \lambda = \gamma - J M^{-1} Q, \qquad \ddot q = M^{-1}(Q + J^T\lambda),
+
+:math:`\gamma_i = d_i\cdot\ddot P_i - |\dot d_i|^2 + \dot\ell^2 + \ell\ddot\ell
+- 2\alpha\dot\phi_i - \alpha^2\phi_i`, :math:`\gamma_e = -|\dot e|^2 - 2\alpha\dot\phi_e
+- \alpha^2\phi_e` (Baumgarte, as :mod:`.particles`).  Parallel equal cables: in-plane and
+out-of-plane sway at :math:`\sqrt{g/\ell}` whatever the bar, and the bifilar twist at
+:math:`(a/L)\sqrt{3g/\ell}`.  ``planar`` keeps the bar in the x-z plane (one degree of freedom,
+the four-bar linkage's sway).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vib_smoother_ros.params import param
+from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.particles import BAUMGARTE_PER_S
+from vib_smoother_ros.types import G
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.types import FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class DualCraneParams(DriveParams):
+    """Trolleys, cables and bar of a dual crane (SI units)."""
+
+    cable_length_m: float = param(5.0, 'initial length of both cables, trolley to bar [m]',
+                                  lo=0.05, hi=500.0)
+    bar_length_m: float = param(4.0, 'bar length [m]', lo=0.01, hi=200.0)
+    bar_mass_kg: float = param(1000.0, 'bar mass (uniform) [kg]', lo=1e-3, hi=1e7)
+    attach_span_m: float = param(0.0, 'distance between the cables\' attachments on the bar, '
+                                 'centred (0: the bar\'s ends) [m]', lo=0.0, hi=200.0)
+    trolley_span_m: float = param(0.0, 'distance between the trolleys (0: the attachment '
+                                  'span, parallel cables; else a trapezoid) [m]', lo=0.0,
+                                  hi=400.0)
+    drive_mismatch: float = param(0.0, 'relative error of the second trolley\'s drive time '
+                                  'constant [-]', lo=-0.5, hi=1.0)
+    damping_per_s: float = param(0.0, 'viscous drag per unit mass on the bar [1/s]', lo=0.0,
+                                 hi=100.0)
+    min_cable_m: float = param(0.5, 'the hoists stop at this cable length [m]', lo=0.01,
+                               hi=500.0)
+    planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
+
+    def __post_init__(self) -> None:
+        super(DualCraneParams, self).__post_init__()
+        if self.attach_m > self.bar_length_m:
+            raise ValueError('attach_span_m must not exceed bar_length_m')
+        if abs(self.span_m - self.attach_m) / 2 >= self.cable_length_m:
+            raise ValueError('the cables cannot reach: |trolley_span_m - attach_span_m| / 2 '
+                             'must be below cable_length_m')
+
+    @property
+    def attach_m(self) -> float:
+        """Attachment span a [m]."""
+        return self.attach_span_m or self.bar_length_m
+
+    @property
+    def span_m(self) -> float:
+        """Trolley span D [m]."""
+        return self.trolley_span_m or self.attach_m
+
+    @property
+    def inertia_kgm2(self) -> float:
+        """The bar's inertia about its centre, across it, I = m L^2 / 12 [kg m^2]."""
+        return self.bar_mass_kg * self.bar_length_m**2 / 12.0
+
+
+class DualCrane:
+    """Two trolleys with hoists and a slung bar (module docstring)."""
+
+    name = 'dual_crane'
+    state_labels = ('trolley_1', 'bridge_1', 'trolley_2', 'bridge_2', 'trolley_1_v',
+                    'bridge_1_v', 'trolley_2_v', 'bridge_2_v', 'cable', 'cable_rate',
+                    'bar_x', 'bar_y', 'bar_z', 'dir_x', 'dir_y', 'dir_z',
+                    'bar_vx', 'bar_vy', 'bar_vz', 'dir_vx', 'dir_vy', 'dir_vz')
+
+    def __init__(self, params: DualCraneParams) -> None:
+        self.p = params
+        self.drives = (params.drive, type(params.drive)(
+            params.drive_time_constant_s * (1.0 + params.drive_mismatch),
+            params.drive_max_acceleration))
+        self.s = (-params.attach_m / 2, params.attach_m / 2)
+        self.inv_mass = np.r_[np.full(3, 1.0 / params.bar_mass_kg),
+                              np.full(3, 1.0 / params.inertia_kgm2)]
+
+    def initial_state(self) -> FloatArray:
+        """At rest, the bar hanging level below the trolleys."""
+        p = self.p
+        x = np.zeros(22)
+        x[0], x[2] = -p.span_m / 2, p.span_m / 2
+        x[8] = p.cable_length_m
+        x[12] = -math.sqrt(p.cable_length_m**2 - ((p.span_m - p.attach_m) / 2) ** 2)
+        x[13] = 1.0
+        return x
+
+    def _trolleys(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Trolley positions and velocities, (2, 3) each [m, m/s]."""
+        pos = np.array([[x[0], x[1], 0.0], [x[2], x[3], 0.0]])
+        vel = np.array([[x[4], x[5], 0.0], [x[6], x[7], 0.0]])
+        return pos, vel
+
+    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
+        """Drives, hoist and the constrained bar (module docstring)."""
+        p = self.p
+        acc_t = np.zeros((2, 3))
+        for i, drive in enumerate(self.drives):
+            acc_t[i, 0] = drive.acceleration(float(command[0]), x[4 + 2 * i])
+            if not p.planar:
+                acc_t[i, 1] = drive.acceleration(float(command[1]), x[5 + 2 * i])
+        ell, ell_rate = float(x[8]), float(x[9])
+        ell_acc = self.drives[0].acceleration(-float(command[2]), ell_rate)
+        if ell <= p.min_cable_m and ell_rate + ell_acc * 1e-3 < 0.0:
+            ell_acc = -ell_rate / self.drives[0].time_constant_s  # stop at the top limit
+        c, e, cd, ed = x[10:13], x[13:16], x[16:19], x[19:22]
+        pos, vel = self._trolleys(x)
+        q_force = np.r_[-p.bar_mass_kg * (G * np.array([0.0, 0.0, 1.0]) + p.damping_per_s * cd),
+                        -p.damping_per_s * p.inertia_kgm2 * ed]
+        jac = np.zeros((3, 6))
+        gamma = np.empty(3)
+        a = BAUMGARTE_PER_S
+        for i, s in enumerate(self.s):
+            d = c + s * e - pos[i]
+            dd = cd + s * ed - vel[i]
+            jac[i, :3], jac[i, 3:] = d, s * d
+            phi, phid = 0.5 * (d @ d - ell * ell), d @ dd - ell * ell_rate
+            gamma[i] = (d @ acc_t[i] - dd @ dd + ell_rate**2 + ell * ell_acc
+                        - 2 * a * phid - a * a * phi)
+        jac[2, 3:] = e
+        gamma[2] = -ed @ ed - 2 * a * (e @ ed) - a * a * 0.5 * (e @ e - 1.0)
+        jm = jac * self.inv_mass
+        lam = np.linalg.solve(jm @ jac.T, gamma - jm @ q_force)
+        qdd = self.inv_mass * (q_force + jac.T @ lam)
+        if p.planar:
+            qdd[[1, 4]] = 0.0
+            cd, ed = cd * [1.0, 0.0, 1.0], ed * [1.0, 0.0, 1.0]
+        return np.concatenate([x[4:8], acc_t[:, :2].ravel(), [ell_rate, ell_acc], cd, ed, qdd])
+
+    def _hang(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The bar's centre seen from the trolleys' midpoint, and its rate [m, m/s]."""
+        pos, vel = self._trolleys(x)
+        return x[10:13] - pos.mean(axis=0), x[16:19] - vel.mean(axis=0)
+
+    def swing(self, x: FloatArray) -> float:
+        """The swing measure: the bar's centre seen from the trolleys' midpoint [rad]."""
+        r, _ = self._hang(x)
+        return math.atan2(math.hypot(r[0], r[1]), -r[2])
+
+    def energy(self, x: FloatArray) -> float:
+        """Kinetic plus potential energy of the bar [J]."""
+        p = self.p
+        return float(0.5 * p.bar_mass_kg * x[16:19] @ x[16:19] + 0.5 * p.inertia_kgm2
+                     * x[19:22] @ x[19:22] + G * p.bar_mass_kg * x[12])
+
+    def cable_length(self, x: FloatArray) -> float | None:
+        """Both cables' length [m]."""
+        return float(x[8])
+
+    def payload_position(self, x: FloatArray) -> tuple[float, float, float] | None:
+        """The bar's centre [m]."""
+        return float(x[10]), float(x[11]), float(x[12])
+
+    def attitude(self, x: FloatArray) -> tuple[float, float, float, float]:
+        """The bar's yaw and pitch [rad] and their rates [rad/s] (x along the bar at rest)."""
+        e, ed = x[13:16], x[19:22]
+        h2 = e[0] * e[0] + e[1] * e[1]
+        h = math.sqrt(h2)
+        yaw_rate = (e[0] * ed[1] - e[1] * ed[0]) / h2
+        pitch_rate = (ed[2] * h2 - e[2] * (e[0] * ed[0] + e[1] * ed[1])) / (h * (h2 + e[2]**2))
+        return math.atan2(e[1], e[0]), math.atan2(e[2], h), yaw_rate, pitch_rate
+
+    def joints(self, x: FloatArray, command: FloatArray) -> Joints:
+        """Both trolleys and bridges, the cables, the bar's swing, yaw and pitch, and the
+        trolleys' separation error (distance minus ``trolley_span_m``)."""
+        pos, vel = self._trolleys(x)
+        r, rd = self._hang(x)
+        yaw, pitch, yaw_rate, pitch_rate = self.attitude(x)
+        sep = pos[1] - pos[0]
+        dist = float(np.linalg.norm(sep))
+        return {'trolley_1': (float(x[0]), float(x[4])), 'bridge_1': (float(x[1]), float(x[5])),
+                'trolley_2': (float(x[2]), float(x[6])), 'bridge_2': (float(x[3]), float(x[7])),
+                'cable': (float(x[8]), float(x[9])),
+                'swing_x': angle_and_rate(r, rd, 0), 'swing_y': angle_and_rate(r, rd, 1),
+                'bar_yaw': (yaw, yaw_rate), 'bar_pitch': (pitch, pitch_rate),
+                'separation_error': (dist - self.p.span_m,
+                                     float(sep @ (vel[1] - vel[0])) / dist)}
