@@ -129,7 +129,7 @@ def main() -> None:
     ap.add_argument('--quick', action='store_true', help='one small run of each part (CI)')
     ap.add_argument('--out', type=Path, default=OUT, help='folder for results.md/json')
     args = ap.parse_args()
-    from bench import commissioning, node_cost, positioning, reliability, swing
+    from bench import commissioning, node_cost, positioning, reliability, sweeps, swing
 
     quick = args.quick
     ticks, reps, hour, replay_s, node_s = (
@@ -148,6 +148,7 @@ def main() -> None:
     ident_speed = commissioning.identify_speed(quick)
     tracking = commissioning.tracker_convergence(quick)
     commissioned = commissioning.commissioned(quick)
+    sweep = sweeps.throughput(quick)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     latency = [node_cost.paired_latency(r, node_s, env) for r in (100.0, 500.0)]
     faults = reliability.run_all(env, quick)
@@ -159,7 +160,7 @@ def main() -> None:
                'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'latency': latency,
                'tick_to_publish': tick_pub, 'ei_family': ei, 'moves': moves,
                'stop_prediction': stops, 'reliability': faults, 'identify_speed': ident_speed,
-               'tracking': tracking, 'commissioned': commissioned}
+               'tracking': tracking, 'commissioned': commissioned, 'sweep': sweep}
     lines = [f'# Benchmark results ({meta["date"]}, Python {meta["python"]}, {meta["machine"]}'
              f'{", quick" if quick else ""}; {meta["seconds"]:.0f} s)', '']
     lines += ['## 1. Swing removed per second of delay', '',
@@ -256,7 +257,14 @@ def main() -> None:
               f'{offline["wall_s"]:.2f} s, {offline["real_time_factor"]:.0f}x real time.',
               f'- Engine + bridge-crane plant (RK4, 5 ms substeps), {rspeed["simulated_s"]:g} s of '
               f'commands: {rspeed["wall_s"]:.2f} s, {rspeed["real_time_factor"]:.0f}x real time.',
-              '']
+              '', f'Sweep ({sweep["bags"]} fixture bags x {sweep["combinations"]} combinations, '
+              'bridge-crane plant; medians of interleaved repetitions):', '',
+              '| executor | runs | wall [s] | runs/s | speed-up over inline | same figures |',
+              '|---|---|---|---|---|---|']
+    lines += [f'| {r["executor"]} | {r["runs"]} | {r["wall_s"]:.1f} | {r["runs_per_s"]:.2f} | '
+              f'{r["speedup"]:.2f} | {"yes" if r["identical"] else "NO"} |'
+              for r in sweep['rows']]
+    lines += ['']
     est, fl, so, cj = (faults[k] for k in ('estop', 'flood', 'soak', 'clock_jump'))
     lines += ['## 5. Reliability (a real smoother_node process, probed over DDS)', '',
               f'- E-stop latency (publish to the first zero received), moving at 0.8 m/s, '

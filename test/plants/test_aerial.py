@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from scipy.integrate import solve_ivp
 
+from test.plants.reference import dop853_error
 from vib_smoother_ros.plants.aerial import QuadrotorSlungLoad
 from vib_smoother_ros.plants.base import modes
 from vib_smoother_ros.plants.registry import make_plant, plant_def, plant_defaults
-from vib_smoother_ros.plants.simulate import simulate, step
+from vib_smoother_ros.plants.simulate import step
 from vib_smoother_ros.types import G
 
 HELD = {'velocity_time_constant_s': 1e7}  # the attitude held level: no horizontal thrust
@@ -64,14 +64,7 @@ def test_container_rk4_matches_solve_ivp_and_energy_is_kept():
     cmd = np.zeros((400, 6))
     cmd[:150, 0] = 1.0
     cmd[50:100, 2] = 0.5
-    tr = simulate(plant, cmd, rate)
-    x = plant.initial_state()
-    err = 0.0
-    for k, c in enumerate(cmd):
-        sol = solve_ivp(lambda tt, xx, c=c: plant.rhs(tt, xx, c), (k / rate, (k + 1) / rate), x,
-                        method='DOP853', rtol=1e-11, atol=1e-13)
-        x = sol.y[:, -1]
-        err = max(err, abs(plant.swing(x) - plant.swing(tr.x[k + 1])))
+    tr, err = dop853_error(plant, cmd, rate)
     assert tr.swing.max() > 0.05
     assert err < 1e-7
     assert tr.x[-1, 1] == pytest.approx(10.0 + 0.5, abs=0.05)  # climbed 0.5 m

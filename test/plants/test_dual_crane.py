@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
+from test.plants.reference import dop853_error
 from vib_smoother_ros.plants.base import modes
 from vib_smoother_ros.plants.registry import make_plant
 from vib_smoother_ros.plants.simulate import simulate, step
@@ -79,14 +79,7 @@ def test_rk4_matches_solve_ivp_and_energy_is_kept():
     cmd[:150, 0] = 1.0
     cmd[50:200, 1] = 0.6
     cmd[:100, 2] = 0.3
-    tr = simulate(plant, cmd, rate)
-    x = plant.initial_state()
-    err = 0.0
-    for k, c in enumerate(cmd):
-        sol = solve_ivp(lambda tt, xx, c=c: plant.rhs(tt, xx, c), (k / rate, (k + 1) / rate), x,
-                        method='DOP853', rtol=1e-11, atol=1e-13)
-        x = sol.y[:, -1]
-        err = max(err, abs(plant.swing(x) - plant.swing(tr.x[k + 1])))
+    tr, err = dop853_error(plant, cmd, rate)
     assert tr.swing.max() > 0.02
     assert err < 1e-6
     end = tr.x[-1]

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
+from test.plants.reference import dop853_error
 from vib_smoother_ros.plants.base import modes, swing_of
 from vib_smoother_ros.plants.registry import PLANTS, make_plant
 from vib_smoother_ros.plants.simulate import simulate, step
@@ -49,16 +49,7 @@ def test_rk4_matches_solve_ivp_over_60_s_of_motion():
     cmd[:, 0] = np.where(t < 20, 0.8, np.where(t < 35, -0.5, 0.0))
     cmd[:, 1] = np.where((t > 10) & (t < 40), 0.6, 0.0)
     cmd[:, 2] = np.where((t > 5) & (t < 12), 0.3, 0.0)
-    tr = simulate(plant, cmd, rate)
-    x = plant.initial_state()
-    err = 0.0
-    for k, c in enumerate(cmd):
-        sol = solve_ivp(lambda tt, xx, c=c: plant.rhs(tt, xx, c), (k / rate, (k + 1) / rate), x,
-                        method='DOP853', rtol=1e-11, atol=1e-12)
-        x = sol.y[:, -1]
-        ref = plant.swing_angles(x)
-        got = plant.swing_angles(tr.x[k + 1])
-        err = max(err, abs(ref[0] - got[0]), abs(ref[1] - got[1]))
+    tr, err = dop853_error(plant, cmd, rate, plant.swing_angles)
     assert err < 1e-4
     assert tr.swing.max() > 0.05  # it really moved
 

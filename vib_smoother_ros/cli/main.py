@@ -18,6 +18,7 @@ from vib_smoother_ros.cli import (
     filter_cmd,
     identify_cmd,
     simulate_cmd,
+    sweep_cmd,
     view_cmd,
 )
 from vib_smoother_ros.cli.common import CliError
@@ -44,7 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
         'systems (Huang 2023): design, analyse and run input shapers and command smoothers.')
     parser.add_argument('--version', action='version', version=f'%(prog)s {_version()}')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
-    for module in (design_cmd, filter_cmd, simulate_cmd, bag_cmd, identify_cmd, view_cmd):
+    for module in (design_cmd, filter_cmd, simulate_cmd, bag_cmd, identify_cmd, sweep_cmd,
+                   view_cmd):
         module.register(sub)
     return parser
 

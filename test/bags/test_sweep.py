@@ -1,0 +1,92 @@
+"""vib-smoother sweep: the same figures on every executor, error rows, and bad input."""
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vib_smoother_ros.bags.scenarios import Scenario, _constant_length, _profile, write_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / 'config' / 'bridge_crane.yaml'
+COLUMNS = ['bag', 'shaper', 'cable_length_m', 'move', 'residual_swing_rad', 'peak_swing_rad',
+           'delay_s', 'settle_s', 'distance_m', 'error']
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', *map(str, args)],
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope='module')
+def corpus(tmp_path_factory):
+    """Two short bags (one move, two moves) and a damaged copy of the first."""
+    root = tmp_path_factory.mktemp('corpus')
+    write_scenario(Scenario('one', 'bridge_crane', 'one move', _profile(
+        12.0, (1.0, 3.0, 0, 0.5)), _constant_length(12.0, 5.0)), root)
+    write_scenario(Scenario('two', 'bridge_crane', 'two moves', _profile(
+        16.0, (1.0, 2.0, 0, 0.5), (7.0, 8.0, 0, -0.3)), _constant_length(16.0, 5.0)), root)
+    shutil.copytree(root / 'one', root / 'zz_damaged')
+    mcap = root / 'zz_damaged' / 'one.mcap'
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    return root
+
+
+def sweep(corpus, out, *extra):
+    return cli('sweep', corpus, '--params', CONFIG, '--plant', 'bridge_crane',
+               '--grid', 'shaper=zv,two-piece', '--grid', 'cable_length_m=5.0', '--output', out,
+               *extra)
+
+
+def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus, tmp_path):
+    """Inline, two processes and a Dask LocalCluster write the same results.csv byte for byte;
+    rows per bag x combination x move in grid order; the damaged bag is one error row per
+    combination and the run still succeeds; results.json holds the same rows."""
+    outs = {}
+    for label, extra in (('one', ['--workers', '1', '--plot']), ('pool', ['--workers', '2']),
+                         ('dask', ['--workers', '2', '--dask', 'local'])):
+        proc = sweep(corpus, tmp_path / label, *extra)
+        assert proc.returncode == 0, proc.stderr
+        outs[label] = (tmp_path / label / 'results.csv').read_bytes()
+    assert outs['one'] == outs['pool'] == outs['dask']
+    with (tmp_path / 'one' / 'results.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == COLUMNS
+    assert [(Path(r['bag']).name, r['shaper'], r['move']) for r in rows] == [
+        ('one', 'zv', '1'), ('one', 'two-piece', '1'),
+        ('two', 'zv', '1'), ('two', 'zv', '2'), ('two', 'two-piece', '1'), ('two', 'two-piece', '2'),
+        ('zz_damaged', 'zv', ''), ('zz_damaged', 'two-piece', '')]
+    good, bad = rows[:6], rows[6:]
+    assert all(not r['error'] and float(r['peak_swing_rad']) > 0 for r in good)
+    assert all('zz_damaged' in r['error'] and r['residual_swing_rad'] == '' for r in bad)
+    zv, two_piece = (float(r['residual_swing_rad']) for r in rows[:2])
+    assert two_piece < 0.1 * zv  # the grid really changed the smoother (the one-move bag)
+    data = json.loads((tmp_path / 'one' / 'results.json').read_text())
+    assert data['complete'] is True
+    assert data['grid'] == {'shaper': ['zv', 'two-piece'], 'cable_length_m': [5.0]}
+    assert len(data['rows']) == len(rows)
+    assert (tmp_path / 'one' / 'pareto.png').read_bytes()[:4] == b'\x89PNG'
+
+
+@pytest.mark.parametrize(('grid', 'word'), [
+    ('shapr=zv', 'shapr'), ('shaper=zv,bogus', 'bogus'), ('shaper', 'NAME=V1,V2'),
+    ('vtol=-1', 'vtol')])
+def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word):
+    """Unknown names and bad values fail before any run: one line, exit 2, no output."""
+    proc = cli('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
+               tmp_path / 'out')
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert word in proc.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+def test_an_existing_output_needs_overwrite(corpus, tmp_path):
+    (tmp_path / 'out').mkdir()
+    proc = sweep(corpus / 'one', tmp_path / 'out')
+    assert proc.returncode == 2
+    assert '--overwrite' in proc.stderr

@@ -1,0 +1,198 @@
+"""Parameter sweeps: every bag of a corpus replayed under every combination of a grid.
+
+One run is :func:`~vib_smoother_ros.bags.replay.replay` (the one driver, with the plant if one
+is named) into a scratch bag, then :func:`~vib_smoother_ros.bags.report.report` of it: the same
+figures as ``replay`` followed by ``report``.  Runs are independent, so they go to a local
+process pool or a Dask cluster; results are keyed by their place in the grid, so the figures
+and their order are the same whatever runs them.  A bag that cannot be replayed becomes one
+row with ``error`` set, never an abort.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final
+
+from vib_smoother_ros.bags.io import BagError
+from vib_smoother_ros.bags.replay import replay
+from vib_smoother_ros.bags.report import report
+from vib_smoother_ros.engine.config import ConfigError
+from vib_smoother_ros.params import ParamError
+from vib_smoother_ros.params_file import ParamsFileError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Sequence
+
+    from vib_smoother_ros.params import Value
+
+METRICS: Final = ('residual_swing_rad', 'peak_swing_rad', 'delay_s', 'settle_s', 'distance_m')
+"""The per-move figures a sweep keeps (report's names and units)."""
+RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError)
+
+
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One replay: a bag under one combination of grid values."""
+
+    index: int
+    bag: str
+    combo: tuple[tuple[str, Value], ...]
+    params_file: str
+    plant: str | None
+
+
+def bags_under(paths: Iterable[str | Path]) -> list[Path]:
+    """The bags named, a folder standing for the bags directly inside it (sorted).
+
+    Raises
+    ------
+    BagError
+        For a path that is neither a bag nor a folder holding one.
+    """
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if (p / 'metadata.yaml').is_file():
+            out.append(p)
+            continue
+        inner = sorted(q for q in p.iterdir() if (q / 'metadata.yaml').is_file()) if (
+            p.is_dir()) else []
+        if not inner:
+            raise BagError(f'{p}: not a bag (no metadata.yaml) nor a folder of bags')
+        out += inner
+    return out
+
+
+def jobs(bags: Sequence[Path], grid: Sequence[tuple[str, Sequence[Value]]], params_file: str,
+         plant: str | None) -> list[Job]:
+    """Every bag under every combination, bags outermost, the grid in the order given."""
+    names = [n for n, _ in grid]
+    combos = [tuple(zip(names, values, strict=True))
+              for values in itertools.product(*(v for _, v in grid))]
+    return [Job(i, str(b), c, params_file, plant)
+            for i, (b, c) in enumerate(itertools.product(bags, combos))]
+
+
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """The rows of one run: one per move, or one carrying the error."""
+    base: dict[str, Any] = {'bag': job.bag, **dict(job.combo)}
+    with tempfile.TemporaryDirectory(prefix='vib-sweep-') as tmp:
+        out = Path(tmp) / 'run'
+        try:
+            replay(job.bag, job.params_file, out, plant_model=job.plant,
+                   overrides=dict(job.combo))
+            moves = report(out).summary['runs']['/']['moves']
+        except RUN_ERRORS as err:
+            return [{**base, 'move': None, **dict.fromkeys(METRICS, math.nan),
+                     'error': str(err).splitlines()[0]}]
+    return [{**base, 'move': k, **{m: move[m] for m in METRICS}, 'error': ''}
+            for k, move in enumerate(moves, start=1)]
+
+
+def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[str, Any]]], None]
+              ) -> None:
+    """Run on this machine: inline for one worker, else a pool of ``workers`` processes."""
+    if workers <= 1:
+        for job in todo:
+            done(job, run_job(job))
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn')) as pool:
+        futures = {pool.submit(run_job, job): job for job in todo}
+        try:
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
+        except KeyboardInterrupt:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def run_dask(todo: Sequence[Job], address: str, workers: int,
+             done: Callable[[Job, list[dict[str, Any]]], None]) -> None:
+    """Run on a Dask distributed cluster: ``local`` starts a LocalCluster of ``workers``
+    single-threaded processes, anything else is a scheduler's address.
+
+    Raises
+    ------
+    ImportError
+        When Dask's distributed scheduler is not installed (an optional extra).
+    """
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    if address == 'local':
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        cluster, client = None, Client(address, timeout='10s')
+    try:
+        futures = client.map(run_job, todo, pure=False)
+        by_key = {f.key: job for f, job in zip(futures, todo, strict=True)}
+        for fut in as_completed(futures):
+            done(by_key[fut.key], fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def ordered(results: dict[int, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """The rows in job order (the order ``jobs`` made them), whatever order they finished in."""
+    return [row for i in sorted(results) for row in results[i]]
+
+
+def summary(rows: Sequence[dict[str, Any]], names: Sequence[str]
+            ) -> list[tuple[tuple[Value, ...], float, float]]:
+    """Per combination (in grid order): the median delay [s] and the median residual swing
+    [rad, or m] over every move of every bag that replayed."""
+    import numpy as np
+
+    groups: dict[tuple[Value, ...], list[tuple[float, float]]] = {}
+    for r in rows:
+        key = tuple(r[n] for n in names)
+        groups.setdefault(key, [])
+        if not r['error']:
+            groups[key].append((r['delay_s'], r['residual_swing_rad']))
+    return [(k, float(np.median([d for d, _ in v])), float(np.median([s for _, s in v])))
+            for k, v in groups.items() if v]
+
+
+def pareto(points: Sequence[tuple[Any, float, float]]) -> list[tuple[Any, float, float]]:
+    """The points no other beats on both delay and residual (sorted by delay)."""
+    front = [p for p in points if not any(
+        q[1] <= p[1] and q[2] <= p[2] and (q[1] < p[1] or q[2] < p[2]) for q in points)]
+    return sorted(front, key=lambda p: p[1])
+
+
+def plot_pareto(rows: Sequence[dict[str, Any]], names: Sequence[str], png: str | Path) -> None:
+    """Added delay against residual swing, one point per combination, the front joined."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    points = summary(rows, names)
+    front = pareto(points)
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    ax.scatter([p[1] for p in points], [p[2] for p in points], color='tab:blue', zorder=2,
+               label='combination (median over bags and moves)')
+    ax.plot([p[1] for p in front], [p[2] for p in front], color='tab:orange', marker='o',
+            zorder=3, label='Pareto front')
+    for key, d, s in points:
+        ax.annotate(', '.join(f'{n}={v}' for n, v in zip(names, key, strict=True)), (d, s),
+                    textcoords='offset points', xytext=(4, 4), fontsize=7)
+    ax.set_xlabel('added delay after the operator released [s]')
+    ax.set_ylabel('residual swing [rad, or m]')
+    if all(p[2] > 0 for p in points):
+        ax.set_yscale('log')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    ax.set_title('sweep: residual swing against delay')
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
