@@ -4,10 +4,12 @@ LocalCluster of two workers, interleaved; speed-ups are ratios within one run.""
 from __future__ import annotations
 
 import statistics
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from vib_smoother_ros.bags.scenarios import Scenario, _constant_length, _profile, write_scenario
 from vib_smoother_ros.bags.sweep import bags_under, jobs, ordered, run_dask, run_local
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -15,8 +17,18 @@ BAGS = ('full_speed', 'inching', 'diagonal', 'hoist_travel')
 
 
 def throughput(quick: bool) -> dict[str, Any]:
-    """Runs per second and the figures' equality for each executor (median of repetitions)."""
-    bags = bags_under([ROOT / 'bags' / b for b in (BAGS[:1] if quick else BAGS)])
+    """Runs per second and the figures' equality for each executor (median of repetitions);
+    ``quick``: one 5-second bag."""
+    with tempfile.TemporaryDirectory() as tmp:
+        if quick:
+            bags = [write_scenario(Scenario('short', 'bridge_crane', 'one move', _profile(
+                5.0, (0.5, 2.0, 0, 0.5)), _constant_length(5.0, 5.0)), Path(tmp))]
+        else:
+            bags = bags_under([ROOT / 'bags' / b for b in BAGS])
+        return _throughput(bags, quick)
+
+
+def _throughput(bags: list[Path], quick: bool) -> dict[str, Any]:
     grid = [('shaper', ['zv', 'two-piece'])] if quick else [
         ('shaper', ['zv', 'ei', 'two-piece']), ('damping_ratio', [0.0, 0.05])]
     todo = jobs(bags, grid, str(ROOT / 'config' / 'bridge_crane.yaml'), 'bridge_crane')

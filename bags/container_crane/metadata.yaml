@@ -3,17 +3,17 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     vib_smoother.config: pendulum_sloshing
-    vib_smoother.description: a crane-hung liquid container moved 5 m
+    vib_smoother.description: a crane-hung liquid container moved 4 m
   duration:
-    nanoseconds: 39950000000
+    nanoseconds: 24950000000
   files:
   - duration:
-      nanoseconds: 39950000000
-    message_count: 800
+      nanoseconds: 24950000000
+    message_count: 500
     path: container_crane.mcap
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
-  message_count: 800
+  message_count: 500
   relative_file_paths:
   - container_crane.mcap
   ros_distro: rosbags
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1700000000000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 800
+  - message_count: 500
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles: []

@@ -5,15 +5,15 @@ rosbag2_bagfile_information:
     vib_smoother.config: dual_crane
     vib_smoother.description: 'dual crane: along the bar, then across it'
   duration:
-    nanoseconds: 49950000000
+    nanoseconds: 35950000000
   files:
   - duration:
-      nanoseconds: 49950000000
-    message_count: 1500
+      nanoseconds: 35950000000
+    message_count: 1080
     path: dual_travel.mcap
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
-  message_count: 1500
+  message_count: 1080
   relative_file_paths:
   - dual_travel.mcap
   ros_distro: rosbags
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1700000000000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 500
+  - message_count: 360
     topic_metadata:
       name: /cable_length
       offered_qos_profiles: []
@@ -29,7 +29,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 1000
+  - message_count: 720
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles: []

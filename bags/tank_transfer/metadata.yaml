@@ -3,17 +3,17 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     vib_smoother.config: sloshing_tank
-    vib_smoother.description: a liquid tank moved 1 m and back
+    vib_smoother.description: a liquid tank moved 0.8 m and back
   duration:
-    nanoseconds: 29950000000
+    nanoseconds: 19950000000
   files:
   - duration:
-      nanoseconds: 29950000000
-    message_count: 600
+      nanoseconds: 19950000000
+    message_count: 400
     path: tank_transfer.mcap
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
-  message_count: 600
+  message_count: 400
   relative_file_paths:
   - tank_transfer.mcap
   ros_distro: rosbags
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1700000000000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 600
+  - message_count: 400
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles: []

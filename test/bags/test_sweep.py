@@ -27,9 +27,9 @@ def corpus(tmp_path_factory):
     """Two short bags (one move, two moves) and a damaged copy of the first."""
     root = tmp_path_factory.mktemp('corpus')
     write_scenario(Scenario('one', 'bridge_crane', 'one move', _profile(
-        12.0, (1.0, 3.0, 0, 0.5)), _constant_length(12.0, 5.0)), root)
+        6.0, (0.5, 2.0, 0, 0.5)), _constant_length(6.0, 5.0)), root)
     write_scenario(Scenario('two', 'bridge_crane', 'two moves', _profile(
-        16.0, (1.0, 2.0, 0, 0.5), (7.0, 8.0, 0, -0.3)), _constant_length(16.0, 5.0)), root)
+        9.0, (0.5, 1.5, 0, 0.5), (5.0, 6.0, 0, -0.3)), _constant_length(9.0, 5.0)), root)
     shutil.copytree(root / 'one', root / 'zz_damaged')
     mcap = root / 'zz_damaged' / 'one.mcap'
     mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
