@@ -311,3 +311,18 @@ def test_modes_json_matches_the_double_pendulum_formula():
                          '--set', 'payload_mass_kg=10', '--json').stdout)
     w = [2 * math.pi * m['frequency_hz'] for m in out['modes']]
     assert w == pytest.approx([2.8931, 8.7550], abs=5e-4)
+
+
+@pytest.mark.parametrize(('plant', 'sets', 'expected'), [
+    ('bridge_crane', ['cable_length_m=4', 'planar=true'], [math.sqrt(9.81 / 4)]),
+    ('sloshing_tank', ['tank_length_m=1', 'liquid_depth_m=0.5'], [5.3166, 9.6147]),
+    ('dual_crane', ['cable_length_m=4'], [math.sqrt(9.81 / 4), math.sqrt(3 * 9.81 / 4)]),
+])
+def test_modes_json_matches_the_closed_forms(plant, sets, expected):
+    """modes --json within 0.5 %: the pendulum, the tank's first two (L = 1 m, h = 0.5 m) and
+    the 3-D dual crane's sway sqrt(g/l) and twist sqrt(3g/l), sorted by frequency."""
+    args = [a for s in sets for a in ('--set', s)]
+    out = json.loads(run('modes', plant, *args, '--json').stdout)
+    w = [2 * math.pi * m['frequency_hz'] for m in out['modes']]
+    assert w == sorted(w)
+    assert w[:len(expected)] == pytest.approx(expected, rel=0.005)
