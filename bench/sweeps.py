@@ -3,6 +3,7 @@ LocalCluster of two workers, interleaved; speed-ups are ratios within one run.""
 
 from __future__ import annotations
 
+import json
 import statistics
 import tempfile
 import time
@@ -45,9 +46,10 @@ def _throughput(bags: list[Path], quick: bool) -> dict[str, Any]:
             walls[name].append(time.perf_counter() - t0)
             figures[name] = ordered(results)
     base = statistics.median(walls['inline (1 worker)'])
-    first = next(iter(figures.values()))
+    serialised = {k: json.dumps(v) for k, v in figures.items()}  # NaN (not settled) == NaN
+    first = next(iter(serialised.values()))
     rows = [{'executor': k, 'runs': len(todo), 'wall_s': statistics.median(v),
              'runs_per_s': len(todo) / statistics.median(v),
              'speedup': base / statistics.median(v),
-             'identical': figures[k] == first} for k, v in walls.items()]
+             'identical': serialised[k] == first} for k, v in walls.items()]
     return {'bags': len(bags), 'combinations': len(todo) // len(bags), 'rows': rows}
