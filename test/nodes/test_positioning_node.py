@@ -64,6 +64,7 @@ def test_stop_distance_predicts_the_travel_after_release(ros, procs):
 
 
 @pytest.mark.ros
+@pytest.mark.serial  # live timing: ticks late under the parallel suite's load distort it
 def test_move_by_ends_within_a_centimetre_without_swing(ros, procs):
     """move_by 3 m on plant_node: the trolley ends within 1 cm of the target, and the residual
     swing is at most 1 % of an unshaped move of the same distance (bypass)."""
@@ -76,10 +77,10 @@ def test_move_by_ends_within_a_centimetre_without_swing(ros, procs):
     n = [len(shaped.js), len(raw.js)]
     ros.spin_until(lambda: abs(shaped.out[-1].linear.x) == 0.0 and len(shaped.js) > n[0] + 300,
                    30.0, 'the shaped move to end')
-    ros.spin_for(6.0)
+    end = [len(shaped.js), len(raw.js)]  # both moves have ended (the raw one long before)
+    ros.spin_for(7.0)  # over two periods (2.8 s at 2 m): each amplitude is seen whole
     assert shaped.trolley() - starts[0] == pytest.approx(3.0, abs=0.01)
     assert raw.trolley() - starts[1] == pytest.approx(3.0, abs=0.01)
-    end = [len(shaped.js) - 300, len(raw.js) - 300]
     assert shaped.swing_after(end[0]) <= 0.01 * raw.swing_after(end[1])
     assert raw.swing_after(end[1]) > 0.01
 
