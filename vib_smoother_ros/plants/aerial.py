@@ -10,7 +10,7 @@ on it, so with the attitude held the swing runs at :math:`\sqrt{g(M+m)/(Ml)}`, a
 :math:`\sqrt{g/l}`.
 
 * :class:`QuadrotorSlungLoad` -- vehicle and load as cable-constrained point masses
-  (:mod:`.particles`), 3-D or planar.  A **helicopter** near hover is this model with other
+  (:mod:`.kernels`), 3-D or planar.  A **helicopter** near hover is this model with other
   parameters (:class:`HelicopterParams`: mass, cable, slower attitude and velocity loops); the
   registry's ``helicopter_slung_load`` is that entry.
 * :class:`QuadrotorContainer` -- planar; the vehicle free in x and z, the container rigid on the
@@ -42,7 +42,7 @@ import numpy as np
 
 from vib_smoother_ros.params import ParamError, check, param
 from vib_smoother_ros.plants.base import Joints, angle_and_rate
-from vib_smoother_ros.plants.particles import Cable, accelerations
+from vib_smoother_ros.plants.kernels import cable_accelerations
 from vib_smoother_ros.plants.sloshing import (
     ContainerFields,
     HungContainer,
@@ -56,6 +56,8 @@ if TYPE_CHECKING:
 
     from vib_smoother_ros.types import FloatArray
 
+_CABLE = np.array([[1, 0]])  # the load (particle 1) hangs from the vehicle (0), fixed length
+_ZERO = np.zeros(1)
 
 @dataclass(frozen=True, slots=True)
 class VehicleParams:
@@ -127,6 +129,7 @@ class QuadrotorSlungLoad:
     def __init__(self, params: QuadrotorParams) -> None:
         self.p = params
         self.inv_mass = np.array([1.0 / params.vehicle_mass_kg, 1.0 / params.load_mass_kg])
+        self._length = np.array([params.cable_length_m])
 
     def initial_state(self) -> FloatArray:
         """Hovering 10 m up (5 m above the load on longer cables), the load hanging still."""
@@ -145,7 +148,8 @@ class QuadrotorSlungLoad:
         free = np.zeros((2, 3))
         free[0] = thrust / p.vehicle_mass_kg
         free[:, 2] -= G
-        acc = accelerations(pos, vel, self.inv_mass, free, [Cable(1, 0, p.cable_length_m)])
+        acc = cable_accelerations(pos, vel, self.inv_mass, free, _CABLE, self._length, _ZERO,
+                                  _ZERO)
         return np.concatenate([x[3:6], acc[0], [pitch_rate, roll_rate], x[11:14], acc[1]])
 
     def swing(self, x: FloatArray) -> float:

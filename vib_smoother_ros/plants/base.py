@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from vib_smoother_ros.params import check, param
-from vib_smoother_ros.plants.particles import BAUMGARTE_PER_S
+from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S, drive_acceleration
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
@@ -91,8 +91,7 @@ class VelocityDrive:
 
     def acceleration(self, command: float, velocity: float) -> float:
         """Drive acceleration [unit/s^2] for a velocity command and the present velocity."""
-        a = (command - velocity) / self.time_constant_s
-        return min(max(a, -self.max_acceleration), self.max_acceleration)
+        return drive_acceleration(command, velocity, self.time_constant_s, self.max_acceleration)
 
 
 class Plant(Protocol):
@@ -194,7 +193,7 @@ def modes(plant: Plant, x: FloatArray | None = None, eps: float = 1e-6) -> Modes
     integrates; each complex pair :math:`\lambda` gives :math:`\omega = |\lambda|`,
     :math:`\zeta = -\mathrm{Re}\lambda/|\lambda|` (Huang 2023, section 1.4).  Repeated modes of
     symmetric planes are listed once; integrators (zero eigenvalues) and the constraint
-    stabilisation of cables (:data:`~.particles.BAUMGARTE_PER_S`, numerical, not physical) are
+    stabilisation of cables (:data:`~.kernels.BAUMGARTE_PER_S`, numerical, not physical) are
     left out.
     """
     lam = np.linalg.eigvals(_jacobian(plant, x, eps))

@@ -1,4 +1,4 @@
-r"""Cranes as cable-constrained point masses (:mod:`.particles`).
+r"""Cranes as cable-constrained point masses (:mod:`.kernels`, compiled).
 
 * :class:`BridgeCrane` -- trolley (``linear.x``) and bridge (``linear.y``) carry the suspension
   point; the hoist (``linear.z``, up positive) changes the cable length; one load (single
@@ -22,13 +22,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import DriveParams, Joints, VelocityDrive, angle_and_rate
-from vib_smoother_ros.plants.particles import Cable, accelerations
+from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.kernels import SuspendedLoad, suspended_rhs, suspension_point
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
     from vib_smoother_ros.types import FloatArray
 
+_AT_REST = np.zeros(6)  # the command under which the suspension point's motion is read
 
 @dataclass(frozen=True, slots=True)
 class LoadParams(DriveParams):
@@ -88,34 +89,37 @@ class TowerCraneParams(LoadParams):
 
 
 class _Suspended:
-    """Shared machinery: pivot from drives, load particles hanging below it."""
+    """Shared machinery: the drives carry the suspension point, load particles hang below it.
+
+    The equations of motion are compiled (:func:`~.kernels.suspended_rhs` with this crane's
+    :class:`~.kernels.SuspendedLoad` constants, the ``kernel`` attribute).
+    """
 
     name = 'suspended'
     drive_labels: tuple[str, ...] = ()
     _cable_index = 4
+    _tower = False
 
     def __init__(self, params: LoadParams) -> None:
         self.p = params
-        self.drive = params.drive
         rigging = params.rigging_m
         self.n = 2 if rigging > 0.0 else 1
         masses = [params.hook_mass_kg, params.payload_mass_kg] if self.n == 2 else [
             params.payload_mass_kg]
         self.masses = np.array(masses)
-        self.inv_mass = np.r_[0.0, 1.0 / self.masses]  # particle 0 is the pivot
         self.state_labels = (*self.drive_labels, *(
             f'{q}{k}_{ax}' for q in ('p', 'v') for k in range(1, self.n + 1) for ax in 'xyz'))
         self._nd = len(self.drive_labels)
-        self._offset = params.hook_offset_m
-        self._lengths = [params.cable_length_m + self._offset] + ([rigging] if self.n == 2 else [])
-
-    # -- to be provided by the crane type
-    def _pivot(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        raise NotImplementedError
-
-    def _pivot_acc_and_drive(self, x: FloatArray, command: FloatArray
-                             ) -> tuple[FloatArray, FloatArray, float, float]:
-        raise NotImplementedError
+        self._lengths = [params.cable_length_m + params.hook_offset_m] + (
+            [rigging] if self.n == 2 else [])
+        slew = (params.slew_time_constant_s, params.slew_max_acceleration) if isinstance(
+            params, TowerCraneParams) else (1.0, 1.0)
+        self.kernel = SuspendedLoad(
+            self._tower, params.planar, params.drive_time_constant_s,
+            params.drive_max_acceleration, *slew, params.min_cable_m, params.hook_offset_m,
+            rigging, params.hook_mass_kg, params.payload_mass_kg, params.damping_per_s,
+            params.wind_force_x_n, params.wind_force_y_n, params.gust_force_n,
+            params.gust_period_s)
 
     def _init_drives(self, x: FloatArray) -> None:
         x[self._cable_index] = self.p.cable_length_m
@@ -131,40 +135,18 @@ class _Suspended:
             x[self._nd + 3 * k: self._nd + 3 * k + 3] = (s[0], s[1], z)
         return x
 
+    def _pivot(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        s, sd, _, _ = suspension_point(x, _AT_REST, self.kernel)
+        return s, sd
+
     def _particles(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         nd, n = self._nd, self.n
         return (x[nd:nd + 3 * n].reshape(n, 3), x[nd + 3 * n:].reshape(n, 3))
 
     def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
         """State derivative: drives, then particle velocities and accelerations."""
-        s, sd = self._pivot(x)
-        sdd, drive_dot, ell_rate, ell_acc = self._pivot_acc_and_drive(x, command)
-        p, v = self._particles(x)
-        pos = np.vstack([s, p])
-        vel = np.vstack([sd, v])
-        free = np.zeros_like(pos)
-        free[0] = sdd
-        free[1:, 2] = -G
-        ld = self.p
-        if ld.damping_per_s:
-            free[1:] -= ld.damping_per_s * v
-        wind = np.array([ld.wind_force_x_n + ld.gust_force_n * math.sin(
-            2 * math.pi * t_s / ld.gust_period_s), 0.0 if ld.planar else ld.wind_force_y_n, 0.0])
-        free[-1] += wind / self.masses[-1]
-        cables = [Cable(1, 0, float(x[self._cable_index]) + self._offset, ell_rate, ell_acc)]
-        if self.n == 2:
-            cables.append(Cable(2, 1, self._lengths[1]))
-        acc = accelerations(pos, vel, self.inv_mass, free, cables)
-        return np.concatenate([drive_dot, v.ravel(), acc[1:].ravel()])
-
-    def _hoist(self, x: FloatArray, command: FloatArray, i_len: int, i_rate: int
-               ) -> tuple[float, float]:
-        """Hoist drive: cable length rate and acceleration (up command shortens the cable)."""
-        ell, rate = x[i_len], x[i_rate]
-        acc = self.drive.acceleration(-float(command[2]), rate)
-        if ell <= self.p.min_cable_m and rate + acc * 1e-3 < 0.0:
-            acc = -rate / self.drive.time_constant_s  # stop at the top limit
-        return float(rate), float(acc)
+        return suspended_rhs(t_s, np.asarray(x, dtype=np.float64),
+                             np.asarray(command, dtype=np.float64), self.kernel)
 
     def cable_vector(self, x: FloatArray) -> FloatArray:
         """Vector from the suspension point to the hook (first load particle) [m]."""
@@ -222,16 +204,6 @@ class BridgeCrane(_Suspended):
     name = 'bridge_crane'
     drive_labels = ('trolley', 'bridge', 'trolley_v', 'bridge_v', 'cable', 'cable_rate')
 
-    def _pivot(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return np.array([x[0], x[1], 0.0]), np.array([x[2], x[3], 0.0])
-
-    def _pivot_acc_and_drive(self, x: FloatArray, command: FloatArray
-                             ) -> tuple[FloatArray, FloatArray, float, float]:
-        ax = self.drive.acceleration(float(command[0]), x[2])
-        ay = 0.0 if self.p.planar else self.drive.acceleration(float(command[1]), x[3])
-        rate, acc = self._hoist(x, command, 4, 5)
-        return (np.array([ax, ay, 0.0]), np.array([x[2], x[3], ax, ay, rate, acc]), rate, acc)
-
     def joints(self, x: FloatArray, command: FloatArray) -> Joints:
         """Trolley, bridge and hoist cable; the payload's swing (and the hook's, double)."""
         return {'trolley': (float(x[0]), float(x[2])), 'bridge': (float(x[1]), float(x[3])),
@@ -243,32 +215,15 @@ class TowerCrane(_Suspended):
 
     name = 'tower_crane'
     drive_labels = ('slew', 'radius', 'slew_rate', 'radius_rate', 'cable', 'cable_rate')
+    _tower = True
 
     def __init__(self, params: TowerCraneParams) -> None:
         super().__init__(params)
         self.radius_m = params.radius_m
-        self.slew_drive = VelocityDrive(params.slew_time_constant_s, params.slew_max_acceleration)
 
     def _init_drives(self, x: FloatArray) -> None:
         x[1] = self.radius_m
         x[4] = self.p.cable_length_m
-
-    def _pivot(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        g, r, gd, rd = x[0], x[1], x[2], x[3]
-        er = np.array([math.cos(g), math.sin(g), 0.0])
-        et = np.array([-math.sin(g), math.cos(g), 0.0])
-        return r * er, rd * er + r * gd * et
-
-    def _pivot_acc_and_drive(self, x: FloatArray, command: FloatArray
-                             ) -> tuple[FloatArray, FloatArray, float, float]:
-        g, r, gd, rd = x[0], x[1], x[2], x[3]
-        gdd = self.slew_drive.acceleration(float(command[5]), gd)
-        rdd = self.drive.acceleration(float(command[0]), rd)
-        er = np.array([math.cos(g), math.sin(g), 0.0])
-        et = np.array([-math.sin(g), math.cos(g), 0.0])
-        sdd = (rdd - r * gd * gd) * er + (r * gdd + 2 * rd * gd) * et
-        rate, acc = self._hoist(x, command, 4, 5)
-        return sdd, np.array([gd, rd, gdd, rdd, rate, acc]), rate, acc
 
     def jib_swing(self, x: FloatArray) -> tuple[float, float]:
         """Swing of the payload in the rotating jib frame: (radial, tangential) [rad]."""

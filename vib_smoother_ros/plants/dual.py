@@ -23,7 +23,7 @@ The constraints :math:`\phi_i = \tfrac12(|d_i|^2 - \ell^2)`, :math:`d_i = c + s_
 
 :math:`\gamma_i = d_i\cdot\ddot P_i - |\dot d_i|^2 + \dot\ell^2 + \ell\ddot\ell
 - 2\alpha\dot\phi_i - \alpha^2\phi_i`, :math:`\gamma_e = -|\dot e|^2 - 2\alpha\dot\phi_e
-- \alpha^2\phi_e` (Baumgarte, as :mod:`.particles`).  Parallel equal cables: in-plane and
+- \alpha^2\phi_e` (Baumgarte, as :mod:`.kernels`).  Parallel equal cables: in-plane and
 out-of-plane sway at :math:`\sqrt{g/\ell}` whatever the bar, and the bifilar twist at
 :math:`(a/L)\sqrt{3g/\ell}`.  ``planar`` keeps the bar in the x-z plane (one degree of freedom,
 the four-bar linkage's sway).
@@ -39,7 +39,7 @@ import numpy as np
 
 from vib_smoother_ros.params import param
 from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
-from vib_smoother_ros.plants.particles import BAUMGARTE_PER_S
+from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:

@@ -1,0 +1,264 @@
+r"""Compiled equations of motion (numba) and the one loop that advances them in machine code.
+
+A plant with a compiled kernel carries its constants as a :class:`typing.NamedTuple` (its
+``kernel`` attribute); :func:`advance` integrates it with classical RK4 (the scheme of
+:func:`~.base.rk4_step`) without returning to Python between substeps, and the plant's Python
+``rhs`` calls the same compiled right-hand side, so ``solve_ivp``, the linearised modes and the
+fixed-step simulation all integrate one set of equations.  :data:`RHS` maps each constants type to
+its right-hand side.
+
+Every compiled right-hand side lives in this one module: numba's on-disk cache (``cache=True``,
+kept in ``__pycache__``) is invalidated by a change to the file of the cached function only, so
+equations split across modules could run stale machine code after an edit.
+
+**Cables** (:func:`cable_accelerations`).  Point masses joined by cables of given (possibly
+varying) length, exact nonlinear 3-D dynamics.  Cables are held taut by distance constraints
+:math:`\phi_j = \tfrac12(|d_j|^2 - \ell_j^2) = 0`, :math:`d_j = p_a - p_b`.  The tensions
+:math:`\lambda_j` (force :math:`-\lambda_j d_j` on :math:`a`, :math:`+\lambda_j d_j` on :math:`b`)
+solve the linear system obtained from :math:`\ddot\phi_j = -2\alpha\dot\phi_j - \alpha^2\phi_j`
+(Baumgarte stabilisation, critically damped, so the drift that any integrator leaves off the
+constraint decays instead of growing):
+
+.. math:: d_j\cdot\ddot d_j = -|\dot d_j|^2 + \dot\ell_j^2 + \ell_j\ddot\ell_j
+          - 2\alpha\dot\phi_j - \alpha^2\phi_j.
+
+No small-angle shortcut is taken anywhere: the spherical pendulum, its hoisting (Coriolis) term,
+the double pendulum and a pivot carried by a slewing jib all come out of Newton's law in the
+inertial frame.  A particle of infinite mass (``inv_mass = 0``) is a prescribed pivot whose
+acceleration is given.
+
+**Suspended loads** (:func:`suspended_rhs`, :class:`SuspendedLoad`): the bridge and tower cranes
+of :mod:`.cranes`, one load particle (single pendulum) or hook and payload (double pendulum) below
+a suspension point that the drives carry.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numba import njit
+from numba.extending import overload
+
+from vib_smoother_ros.types import G
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.types import FloatArray
+
+BAUMGARTE_PER_S = 10.0
+"""Rate :math:`\\alpha` [1/s] of the constraint stabilisation (numerical, not physical)."""
+
+
+@njit(cache=True)
+def drive_acceleration(command: float, velocity: float, time_constant_s: float,
+                       max_acceleration: float) -> float:
+    r"""Velocity drive: :math:`\mathrm{clip}((v_{cmd} - v)/\tau, -a_{max}, a_{max})` [unit/s^2]."""
+    a = (command - velocity) / time_constant_s
+    return min(max(a, -max_acceleration), max_acceleration)
+
+
+@njit(cache=True)
+def _solve_definite(a: FloatArray, b: FloatArray) -> FloatArray:
+    """x with a x = b for a small definite ``a`` (Gaussian elimination without pivoting, which
+    definiteness makes stable; overwrites ``a`` and ``b``)."""
+    n = b.size
+    for i in range(n):
+        for r in range(i + 1, n):
+            f = a[r, i] / a[i, i]
+            for c in range(i, n):
+                a[r, c] -= f * a[i, c]
+            b[r] -= f * b[i]
+    for i in range(n - 1, -1, -1):
+        for c in range(i + 1, n):
+            b[i] -= a[i, c] * b[c]
+        b[i] /= a[i, i]
+    return b
+
+
+@njit(cache=True)
+def cable_accelerations(pos: FloatArray, vel: FloatArray, inv_mass: FloatArray,
+                        free_acc: FloatArray, ends: np.ndarray, length: FloatArray,
+                        rate: FloatArray, accel: FloatArray) -> FloatArray:
+    """Particle accelerations (n, 3) under cable tensions (module docstring).
+
+    ``pos``, ``vel`` and ``free_acc`` are (n, 3): positions [m], velocities [m/s] and each
+    particle's acceleration without the cables [m/s^2] (gravity, drag, thrust divided by mass;
+    the prescribed acceleration for a pivot with ``inv_mass`` 0).  Cable ``j`` joins particles
+    ``ends[j] = (a, b)`` with length ``length[j]`` [m], its rate [m/s] and acceleration [m/s^2].
+    """
+    nc = ends.shape[0]
+    d = np.empty((nc, 3))
+    dd = np.empty((nc, 3))
+    for j in range(nc):
+        d[j] = pos[ends[j, 0]] - pos[ends[j, 1]]
+        dd[j] = vel[ends[j, 0]] - vel[ends[j, 1]]
+    a_mat = np.zeros((nc, nc))
+    rhs = np.empty(nc)
+    for j in range(nc):
+        aj, bj = ends[j, 0], ends[j, 1]
+        for k in range(nc):
+            # effect of tension k on the relative acceleration of cable j's ends
+            ak, bk = ends[k, 0], ends[k, 1]
+            coef = 0.0
+            if ak == aj:
+                coef -= inv_mass[aj]
+            if bk == aj:
+                coef += inv_mass[aj]
+            if ak == bj:
+                coef += inv_mass[bj]
+            if bk == bj:
+                coef -= inv_mass[bj]
+            a_mat[j, k] = coef * (d[j] @ d[k])
+        phi = 0.5 * (d[j] @ d[j] - length[j] ** 2)
+        phid = d[j] @ dd[j] - length[j] * rate[j]
+        rhs[j] = (-(dd[j] @ dd[j]) + rate[j] ** 2 + length[j] * accel[j]
+                  - 2 * BAUMGARTE_PER_S * phid - BAUMGARTE_PER_S ** 2 * phi
+                  - d[j] @ (free_acc[aj] - free_acc[bj]))
+    lam = _solve_definite(a_mat, rhs)  # a_mat = -J M^-1 J^T: negative definite
+    acc = free_acc.copy()
+    for j in range(nc):
+        aj, bj = ends[j, 0], ends[j, 1]
+        acc[aj] -= inv_mass[aj] * lam[j] * d[j]
+        acc[bj] += inv_mass[bj] * lam[j] * d[j]
+    return acc
+
+
+class SuspendedLoad(NamedTuple):
+    """Constants of :func:`suspended_rhs`: a bridge or tower crane's drives and hanging load.
+
+    Drives are :func:`drive_acceleration` with ``time_constant_s`` [s] and ``max_acceleration``
+    [m/s^2] (the slew's in rad/s^2); the hoist stops at ``min_cable_m``.  The cable reaches
+    ``hook_offset_m`` [m] below its published length; ``rigging_m`` [m] > 0 hangs a payload below
+    the hook (double pendulum).  Drag ``damping_per_s`` [1/s] acts on every load particle, wind
+    (constant [N] plus a gust of amplitude ``gust_force_n`` and period ``gust_period_s``) on the
+    payload.
+    """
+
+    tower: bool
+    planar: bool
+    time_constant_s: float
+    max_acceleration: float
+    slew_time_constant_s: float
+    slew_max_acceleration: float
+    min_cable_m: float
+    hook_offset_m: float
+    rigging_m: float
+    hook_mass_kg: float
+    payload_mass_kg: float
+    damping_per_s: float
+    wind_force_x_n: float
+    wind_force_y_n: float
+    gust_force_n: float
+    gust_period_s: float
+
+
+@njit(cache=True)
+def suspension_point(x: FloatArray, command: FloatArray, p: SuspendedLoad
+                     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    r"""Suspension point position, velocity, acceleration (3,) and the drives' derivative (6,).
+
+    Bridge crane: drive states (trolley, bridge, their rates, cable, its rate), the pivot at
+    (trolley, bridge, 0).  Tower crane: (slew :math:`\gamma`, radius :math:`r`, rates, cable, its
+    rate), the pivot at :math:`r e_r` with :math:`e_r = (\cos\gamma, \sin\gamma, 0)`, accelerating
+    at :math:`(\ddot r - r\dot\gamma^2)e_r + (r\ddot\gamma + 2\dot r\dot\gamma)e_t`.  The hoist
+    (up command positive) shortens the cable and stops at ``min_cable_m``.
+    """
+    s = np.zeros(3)
+    sd = np.zeros(3)
+    sdd = np.zeros(3)
+    drive_dot = np.empty(6)
+    tau, amax = p.time_constant_s, p.max_acceleration
+    if p.tower:
+        g, r, gd, rd = x[0], x[1], x[2], x[3]
+        gdd = drive_acceleration(command[5], gd, p.slew_time_constant_s, p.slew_max_acceleration)
+        rdd = drive_acceleration(command[0], rd, tau, amax)
+        c, sn = math.cos(g), math.sin(g)
+        radial, tangential = rdd - r * gd * gd, r * gdd + 2 * rd * gd
+        s[0], s[1] = r * c, r * sn
+        sd[0], sd[1] = rd * c - r * gd * sn, rd * sn + r * gd * c
+        sdd[0], sdd[1] = radial * c - tangential * sn, radial * sn + tangential * c
+        drive_dot[0], drive_dot[1], drive_dot[2], drive_dot[3] = gd, rd, gdd, rdd
+    else:
+        ax = drive_acceleration(command[0], x[2], tau, amax)
+        ay = 0.0 if p.planar else drive_acceleration(command[1], x[3], tau, amax)
+        s[0], s[1], sd[0], sd[1], sdd[0], sdd[1] = x[0], x[1], x[2], x[3], ax, ay
+        drive_dot[0], drive_dot[1], drive_dot[2], drive_dot[3] = x[2], x[3], ax, ay
+    rate = x[5]
+    acc = drive_acceleration(-command[2], rate, tau, amax)
+    if x[4] <= p.min_cable_m and rate + acc * 1e-3 < 0.0:
+        acc = -rate / tau  # stop at the top limit
+    drive_dot[4], drive_dot[5] = rate, acc
+    return s, sd, sdd, drive_dot
+
+
+@njit(cache=True)
+def suspended_rhs(t_s: float, x: FloatArray, command: FloatArray, p: SuspendedLoad
+                  ) -> FloatArray:
+    """State derivative of a suspended load: drives (6), then the particles' velocities and
+    accelerations (n x 3 each, hook first), under a 6-vector velocity command."""
+    n = 2 if p.rigging_m > 0.0 else 1
+    s, sd, sdd, drive_dot = suspension_point(x, command, p)
+    pos = np.empty((n + 1, 3))
+    vel = np.empty((n + 1, 3))
+    free = np.zeros((n + 1, 3))
+    inv_mass = np.zeros(n + 1)  # particle 0 is the pivot
+    pos[0], vel[0], free[0] = s, sd, sdd
+    for k in range(n):
+        for i in range(3):
+            pos[k + 1, i] = x[6 + 3 * k + i]
+            vel[k + 1, i] = x[6 + 3 * n + 3 * k + i]
+            free[k + 1, i] = -p.damping_per_s * vel[k + 1, i]
+        free[k + 1, 2] -= G
+    inv_mass[n] = 1.0 / p.payload_mass_kg
+    if n == 2:
+        inv_mass[1] = 1.0 / p.hook_mass_kg
+    free[n, 0] += (p.wind_force_x_n + p.gust_force_n * math.sin(2 * math.pi * t_s
+                                                                / p.gust_period_s)) * inv_mass[n]
+    if not p.planar:
+        free[n, 1] += p.wind_force_y_n * inv_mass[n]
+    ends = np.array([[1, 0], [2, 1]])[:n]
+    length = np.array([x[4] + p.hook_offset_m, p.rigging_m])[:n]
+    rate = np.array([drive_dot[4], 0.0])[:n]
+    accel = np.array([drive_dot[5], 0.0])[:n]
+    acc = cable_accelerations(pos, vel, inv_mass, free, ends, length, rate, accel)
+    out = np.empty(6 + 6 * n)
+    out[:6] = drive_dot
+    for k in range(n):
+        for i in range(3):
+            out[6 + 3 * k + i] = vel[k + 1, i]
+            out[6 + 3 * n + 3 * k + i] = acc[k + 1, i]
+    return out
+
+
+RHS = {SuspendedLoad: suspended_rhs}
+
+
+def rhs(t_s: float, x: FloatArray, command: FloatArray, p: NamedTuple) -> FloatArray:
+    """The compiled right-hand side for the constants ``p`` (:data:`RHS`)."""
+    return RHS[type(p)](t_s, x, command, p)
+
+
+@overload(rhs, strict=False)
+def _rhs_for(t_s: object, x: object, command: object, p: object) -> object:
+    """In compiled code, :func:`rhs` resolves to the right-hand side of ``p``'s type.
+
+    Not cached by itself (it is compiled into :func:`advance`, which is): a cached overload would
+    write its entries under the right-hand side's own cache name, and a later direct call could
+    load that foreign entry and crash.
+    """
+    return RHS[p.instance_class].py_func
+
+
+@njit(cache=True)
+def advance(t_s: float, x: FloatArray, command: FloatArray, p: NamedTuple, h: float, n: int
+            ) -> FloatArray:
+    """``n`` classical RK4 steps of size ``h`` [s] from time ``t_s`` holding ``command``."""
+    for k in range(n):
+        t = t_s + k * h
+        k1 = rhs(t, x, command, p)
+        k2 = rhs(t + h / 2, x + h / 2 * k1, command, p)
+        k3 = rhs(t + h / 2, x + h / 2 * k2, command, p)
+        k4 = rhs(t + h, x + h * k3, command, p)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
