@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from scipy.special import ellipk
 
 from test.plants.reference import dop853_error
-from vib_smoother_ros.plants.base import modes, swing_of
+from vib_smoother_ros.plants.base import modes, rk4_step, swing_of
 from vib_smoother_ros.plants.registry import PLANTS, make_plant
 from vib_smoother_ros.plants.simulate import simulate, step
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz, pendulum_hz, slung_load_hz
@@ -52,6 +52,23 @@ def test_rk4_matches_solve_ivp_over_60_s_of_motion():
     tr, err = dop853_error(plant, cmd, rate, plant.swing_angles)
     assert err < 1e-4
     assert tr.swing.max() > 0.05  # it really moved
+
+
+@pytest.mark.parametrize('name', ['bridge_crane', 'double_pendulum', 'tower_crane'])
+def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name):
+    """simulate.step on a compiled plant (kernels.advance) is base.rk4_step over its rhs: the
+    same substeps, at the same times (a gust makes the equations time-dependent)."""
+    plant = make_plant(name, {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05})
+    assert plant.kernel is not None
+    x = y = plant.initial_state()
+    cmd = np.array([0.8, 0.4, 0.2, 0.0, 0.0, 0.1])
+    dt, n = 0.02, 4
+    for k in range(100):
+        x = step(plant, k * dt, x, cmd, dt, max_step_s=dt / n)
+        for j in range(n):
+            y = rk4_step(lambda tt, xx: plant.rhs(tt, xx, cmd), k * dt + j * dt / n, y, dt / n)
+    assert_allclose(x, y, rtol=1e-12, atol=1e-12)
+    assert np.abs(x - plant.initial_state()).max() > 0.5  # it really moved
 
 
 @pytest.mark.parametrize('length', [2.0, 10.0, 40.0])
