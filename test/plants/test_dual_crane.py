@@ -84,7 +84,7 @@ def test_rk4_matches_solve_ivp_and_energy_is_kept():
     assert err < 1e-6
     end = tr.x[-1]
     assert abs(np.linalg.norm(end[13:16]) - 1.0) < 1e-9
-    for i, s in enumerate(plant.s):
+    for i, s in enumerate((plant.kernel.attach_1_m, plant.kernel.attach_2_m)):
         trolley = np.array([end[2 * i], end[2 * i + 1], 0.0])
         assert abs(np.linalg.norm(end[10:13] + s * end[13:16] - trolley) - end[8]) < 1e-8
     assert end[8] == pytest.approx(5.0 - 0.3 * 2.0, abs=0.02)  # hoisted 0.6 m

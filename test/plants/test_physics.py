@@ -54,11 +54,16 @@ def test_rk4_matches_solve_ivp_over_60_s_of_motion():
     assert tr.swing.max() > 0.05  # it really moved
 
 
-@pytest.mark.parametrize('name', ['bridge_crane', 'double_pendulum', 'tower_crane'])
-def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name):
+GUST = {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05}
+
+
+@pytest.mark.parametrize(('name', 'params'), [
+    ('bridge_crane', GUST), ('double_pendulum', GUST), ('tower_crane', GUST),
+    ('dual_crane', {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05})])
+def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name, params):
     """simulate.step on a compiled plant (kernels.advance) is base.rk4_step over its rhs: the
     same substeps, at the same times (a gust makes the equations time-dependent)."""
-    plant = make_plant(name, {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05})
+    plant = make_plant(name, params)
     assert plant.kernel is not None
     x = y = plant.initial_state()
     cmd = np.array([0.8, 0.4, 0.2, 0.0, 0.0, 0.1])

@@ -23,10 +23,10 @@ The constraints :math:`\phi_i = \tfrac12(|d_i|^2 - \ell^2)`, :math:`d_i = c + s_
 
 :math:`\gamma_i = d_i\cdot\ddot P_i - |\dot d_i|^2 + \dot\ell^2 + \ell\ddot\ell
 - 2\alpha\dot\phi_i - \alpha^2\phi_i`, :math:`\gamma_e = -|\dot e|^2 - 2\alpha\dot\phi_e
-- \alpha^2\phi_e` (Baumgarte, as :mod:`.kernels`).  Parallel equal cables: in-plane and
-out-of-plane sway at :math:`\sqrt{g/\ell}` whatever the bar, and the bifilar twist at
-:math:`(a/L)\sqrt{3g/\ell}`.  ``planar`` keeps the bar in the x-z plane (one degree of freedom,
-the four-bar linkage's sway).
+- \alpha^2\phi_e` (Baumgarte, as for the cables of :mod:`.kernels`, which holds these
+equations compiled).  Parallel equal cables: in-plane and out-of-plane sway at
+:math:`\sqrt{g/\ell}` whatever the bar, and the bifilar twist at :math:`(a/L)\sqrt{3g/\ell}`.
+``planar`` keeps the bar in the x-z plane (one degree of freedom, the four-bar linkage's sway).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ import numpy as np
 
 from vib_smoother_ros.params import param
 from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
-from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S
+from vib_smoother_ros.plants.kernels import DualBar, dual_rhs
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -102,12 +102,11 @@ class DualCrane:
 
     def __init__(self, params: DualCraneParams) -> None:
         self.p = params
-        self.drives = (params.drive, type(params.drive)(
+        self.kernel = DualBar(
+            params.planar, params.drive_time_constant_s,
             params.drive_time_constant_s * (1.0 + params.drive_mismatch),
-            params.drive_max_acceleration))
-        self.s = (-params.attach_m / 2, params.attach_m / 2)
-        self.inv_mass = np.r_[np.full(3, 1.0 / params.bar_mass_kg),
-                              np.full(3, 1.0 / params.inertia_kgm2)]
+            params.drive_max_acceleration, params.min_cable_m, -params.attach_m / 2,
+            params.attach_m / 2, params.bar_mass_kg, params.inertia_kgm2, params.damping_per_s)
 
     def initial_state(self) -> FloatArray:
         """At rest, the bar hanging level below the trolleys."""
@@ -126,40 +125,10 @@ class DualCrane:
         return pos, vel
 
     def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Drives, hoist and the constrained bar (module docstring)."""
-        p = self.p
-        acc_t = np.zeros((2, 3))
-        for i, drive in enumerate(self.drives):
-            acc_t[i, 0] = drive.acceleration(float(command[0]), x[4 + 2 * i])
-            if not p.planar:
-                acc_t[i, 1] = drive.acceleration(float(command[1]), x[5 + 2 * i])
-        ell, ell_rate = float(x[8]), float(x[9])
-        ell_acc = self.drives[0].acceleration(-float(command[2]), ell_rate)
-        if ell <= p.min_cable_m and ell_rate + ell_acc * 1e-3 < 0.0:
-            ell_acc = -ell_rate / self.drives[0].time_constant_s  # stop at the top limit
-        c, e, cd, ed = x[10:13], x[13:16], x[16:19], x[19:22]
-        pos, vel = self._trolleys(x)
-        q_force = np.r_[-p.bar_mass_kg * (G * np.array([0.0, 0.0, 1.0]) + p.damping_per_s * cd),
-                        -p.damping_per_s * p.inertia_kgm2 * ed]
-        jac = np.zeros((3, 6))
-        gamma = np.empty(3)
-        a = BAUMGARTE_PER_S
-        for i, s in enumerate(self.s):
-            d = c + s * e - pos[i]
-            dd = cd + s * ed - vel[i]
-            jac[i, :3], jac[i, 3:] = d, s * d
-            phi, phid = 0.5 * (d @ d - ell * ell), d @ dd - ell * ell_rate
-            gamma[i] = (d @ acc_t[i] - dd @ dd + ell_rate**2 + ell * ell_acc
-                        - 2 * a * phid - a * a * phi)
-        jac[2, 3:] = e
-        gamma[2] = -ed @ ed - 2 * a * (e @ ed) - a * a * 0.5 * (e @ e - 1.0)
-        jm = jac * self.inv_mass
-        lam = np.linalg.solve(jm @ jac.T, gamma - jm @ q_force)
-        qdd = self.inv_mass * (q_force + jac.T @ lam)
-        if p.planar:
-            qdd[[1, 4]] = 0.0
-            cd, ed = cd * [1.0, 0.0, 1.0], ed * [1.0, 0.0, 1.0]
-        return np.concatenate([x[4:8], acc_t[:, :2].ravel(), [ell_rate, ell_acc], cd, ed, qdd])
+        """Drives, hoist and the constrained bar (module docstring; compiled,
+        :func:`~.kernels.dual_rhs`)."""
+        return dual_rhs(t_s, np.asarray(x, dtype=np.float64),
+                        np.asarray(command, dtype=np.float64), self.kernel)
 
     def _hang(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The bar's centre seen from the trolleys' midpoint, and its rate [m, m/s]."""

@@ -30,6 +30,8 @@ acceleration is given.
 **Suspended loads** (:func:`suspended_rhs`, :class:`SuspendedLoad`): the bridge and tower cranes
 of :mod:`.cranes`, one load particle (single pendulum) or hook and payload (double pendulum) below
 a suspension point that the drives carry.
+
+**Dual cranes** (:func:`dual_rhs`, :class:`DualBar`): the rigid bar on two cables of :mod:`.dual`.
 """
 
 from __future__ import annotations
@@ -56,6 +58,17 @@ def drive_acceleration(command: float, velocity: float, time_constant_s: float,
     r"""Velocity drive: :math:`\mathrm{clip}((v_{cmd} - v)/\tau, -a_{max}, a_{max})` [unit/s^2]."""
     a = (command - velocity) / time_constant_s
     return min(max(a, -max_acceleration), max_acceleration)
+
+
+@njit(cache=True)
+def hoist_acceleration(length_m: float, rate: float, up_command: float, time_constant_s: float,
+                       max_acceleration: float, min_length_m: float) -> float:
+    """Cable length acceleration [m/s^2]: a drive tracking ``-up_command`` (an up command
+    shortens the cable) that stops at ``min_length_m``."""
+    acc = drive_acceleration(-up_command, rate, time_constant_s, max_acceleration)
+    if length_m <= min_length_m and rate + acc * 1e-3 < 0.0:
+        acc = -rate / time_constant_s  # stop at the top limit
+    return acc
 
 
 @njit(cache=True)
@@ -184,11 +197,8 @@ def suspension_point(x: FloatArray, command: FloatArray, p: SuspendedLoad
         ay = 0.0 if p.planar else drive_acceleration(command[1], x[3], tau, amax)
         s[0], s[1], sd[0], sd[1], sdd[0], sdd[1] = x[0], x[1], x[2], x[3], ax, ay
         drive_dot[0], drive_dot[1], drive_dot[2], drive_dot[3] = x[2], x[3], ax, ay
-    rate = x[5]
-    acc = drive_acceleration(-command[2], rate, tau, amax)
-    if x[4] <= p.min_cable_m and rate + acc * 1e-3 < 0.0:
-        acc = -rate / tau  # stop at the top limit
-    drive_dot[4], drive_dot[5] = rate, acc
+    drive_dot[4] = x[5]
+    drive_dot[5] = hoist_acceleration(x[4], x[5], command[2], tau, amax, p.min_cable_m)
     return s, sd, sdd, drive_dot
 
 
@@ -231,7 +241,76 @@ def suspended_rhs(t_s: float, x: FloatArray, command: FloatArray, p: SuspendedLo
     return out
 
 
-RHS = {SuspendedLoad: suspended_rhs}
+class DualBar(NamedTuple):
+    """Constants of :func:`dual_rhs`: a dual crane's drives, cables and bar (:mod:`.dual`).
+
+    The trolleys' velocity loops have time constants ``time_constant_1_s``, ``_2_s`` [s] (the
+    hoists the first); the cables attach at ``attach_1_m``, ``_2_m`` [m] along the bar from its
+    centre; ``inertia_kgm2`` is the bar's across it.
+    """
+
+    planar: bool
+    time_constant_1_s: float
+    time_constant_2_s: float
+    max_acceleration: float
+    min_cable_m: float
+    attach_1_m: float
+    attach_2_m: float
+    bar_mass_kg: float
+    inertia_kgm2: float
+    damping_per_s: float
+
+
+@njit(cache=True)
+def dual_rhs(t_s: float, x: FloatArray, command: FloatArray, p: DualBar) -> FloatArray:
+    """State derivative of a dual crane (:mod:`.dual` docstring): drives, hoist, the bar's
+    centre and direction under the two cables and :math:`|e| = 1`."""
+    out = np.empty(22)
+    acc_t = np.zeros((2, 3))
+    pos = np.zeros((2, 3))
+    vel = np.zeros((2, 3))
+    for i, tau in enumerate((p.time_constant_1_s, p.time_constant_2_s)):
+        acc_t[i, 0] = drive_acceleration(command[0], x[4 + 2 * i], tau, p.max_acceleration)
+        if not p.planar:
+            acc_t[i, 1] = drive_acceleration(command[1], x[5 + 2 * i], tau, p.max_acceleration)
+        pos[i, 0], pos[i, 1] = x[2 * i], x[1 + 2 * i]
+        vel[i, 0], vel[i, 1] = x[4 + 2 * i], x[5 + 2 * i]
+    ell, ell_rate = x[8], x[9]
+    ell_acc = hoist_acceleration(ell, ell_rate, command[2], p.time_constant_1_s,
+                                 p.max_acceleration, p.min_cable_m)
+    c, e, cd, ed = x[10:13], x[13:16], x[16:19], x[19:22]
+    inv_mass = np.empty(6)
+    q_force = np.empty(6)
+    for k in range(3):
+        inv_mass[k], inv_mass[3 + k] = 1.0 / p.bar_mass_kg, 1.0 / p.inertia_kgm2
+        q_force[k] = -p.bar_mass_kg * p.damping_per_s * cd[k]
+        q_force[3 + k] = -p.damping_per_s * p.inertia_kgm2 * ed[k]
+    q_force[2] -= p.bar_mass_kg * G
+    jac = np.zeros((3, 6))
+    gamma = np.empty(3)
+    a = BAUMGARTE_PER_S
+    for i, s in enumerate((p.attach_1_m, p.attach_2_m)):
+        d = c + s * e - pos[i]
+        dd = cd + s * ed - vel[i]
+        jac[i, :3], jac[i, 3:] = d, s * d
+        phi, phid = 0.5 * (d @ d - ell * ell), d @ dd - ell * ell_rate
+        gamma[i] = (d @ acc_t[i] - dd @ dd + ell_rate ** 2 + ell * ell_acc
+                    - 2 * a * phid - a * a * phi)
+    jac[2, 3:] = e
+    gamma[2] = -(ed @ ed) - 2 * a * (e @ ed) - a * a * 0.5 * (e @ e - 1.0)
+    jm = jac * inv_mass
+    lam = _solve_definite(jm @ jac.T, gamma - jm @ q_force)  # J M^-1 J^T: positive definite
+    qdd = inv_mass * (q_force + jac.T @ lam)
+    out[0:4] = x[4:8]
+    out[4], out[5], out[6], out[7] = acc_t[0, 0], acc_t[0, 1], acc_t[1, 0], acc_t[1, 1]
+    out[8], out[9] = ell_rate, ell_acc
+    out[10:13], out[13:16], out[16:22] = cd, ed, qdd
+    if p.planar:
+        out[11] = out[14] = out[17] = out[20] = 0.0
+    return out
+
+
+RHS = {SuspendedLoad: suspended_rhs, DualBar: dual_rhs}
 
 
 def rhs(t_s: float, x: FloatArray, command: FloatArray, p: NamedTuple) -> FloatArray:
