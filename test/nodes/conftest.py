@@ -1,6 +1,7 @@
 """Real ROS 2 for node tests: one ROS_DOMAIN_ID per test, loopback only, processes from the
 console scripts, and a private rclpy Context in the test process.  Nothing is mocked."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -44,13 +45,17 @@ class Processes:
         return (self.tmp / f'{name}.log').read_text()
 
     def stop_all(self):
+        """SIGINT; a node still running its shaped stop after 2 s gets the second SIGINT that
+        ends it at once (the shaped stop on a signal has its own test); kill what is left."""
+        for grace in (2.0, 10.0):
+            for p in self.procs:
+                if p.poll() is None:
+                    p.send_signal(signal.SIGINT)
+            for p in self.procs:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    p.wait(timeout=grace)
         for p in self.procs:
             if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
 

@@ -59,7 +59,8 @@ GUST = {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05}
 
 @pytest.mark.parametrize(('name', 'params'), [
     ('bridge_crane', GUST), ('double_pendulum', GUST), ('tower_crane', GUST),
-    ('dual_crane', {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05})])
+    ('dual_crane', {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05}),
+    ('quadrotor_slung_load', {}), ('quadrotor_slung_container', {'slosh_damping_ratio': 0.05})])
 def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name, params):
     """simulate.step on a compiled plant (kernels.advance) is base.rk4_step over its rhs: the
     same substeps, at the same times (a gust makes the equations time-dependent)."""

@@ -2,12 +2,13 @@ r"""Aerial cranes: a quadrotor or a helicopter carrying a slung load, and a quad
 a liquid container (docs/theory.md 3.7 and 6.7).
 
 **The vehicle** tracks the velocity command through a model-following attitude loop
-(:func:`flight_loop`): the outer loop asks for the tilt :math:`(v_{cmd} - v)/(g\tau_v)` within
-``max_tilt_rad`` and the thrust that holds :math:`(M+m)(g + (v_{z,cmd} - v_z)/\tau_v)` vertical
-within ``max_thrust_n``; the attitude follows its first-order reference model (time constant
-``attitude_time_constant_s``).  The load hangs from the vehicle's centre of mass and pulls back
-on it, so with the attitude held the swing runs at :math:`\sqrt{g(M+m)/(Ml)}`, above
-:math:`\sqrt{g/l}`.
+(:func:`~.kernels.flight_loop`): the outer loop asks for the tilt
+:math:`(v_{cmd} - v)/(g\tau_v)` within ``max_tilt_rad`` and the thrust that holds
+:math:`(M+m)(g + (v_{z,cmd} - v_z)/\tau_v)` vertical within ``max_thrust_n``; the attitude
+follows its first-order reference model (time constant ``attitude_time_constant_s``).  The load
+hangs from the vehicle's centre of mass and pulls back on it, so with the attitude held the swing
+runs at :math:`\sqrt{g(M+m)/(Ml)}`, above :math:`\sqrt{g/l}`.  The equations are compiled
+(:mod:`.kernels`).
 
 * :class:`QuadrotorSlungLoad` -- vehicle and load as cable-constrained point masses
   (:mod:`.kernels`), 3-D or planar.  A **helicopter** near hover is this model with other
@@ -42,7 +43,15 @@ import numpy as np
 
 from vib_smoother_ros.params import ParamError, check, param
 from vib_smoother_ros.plants.base import Joints, angle_and_rate
-from vib_smoother_ros.plants.kernels import cable_accelerations
+from vib_smoother_ros.plants.kernels import (
+    ContainerVehicle,
+    FlightLoops,
+    SlungVehicle,
+    container_flight_rhs,
+    container_mass_matrix,
+    flight_loop,
+    slung_rhs,
+)
 from vib_smoother_ros.plants.sloshing import (
     ContainerFields,
     HungContainer,
@@ -52,12 +61,8 @@ from vib_smoother_ros.plants.sloshing import (
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
-
     from vib_smoother_ros.types import FloatArray
 
-_CABLE = np.array([[1, 0]])  # the load (particle 1) hangs from the vehicle (0), fixed length
-_ZERO = np.zeros(1)
 
 @dataclass(frozen=True, slots=True)
 class VehicleParams:
@@ -75,21 +80,11 @@ class VehicleParams:
     def __post_init__(self) -> None:
         check(self)
 
-
-def flight_loop(p: VehicleParams, mass_kg: float, command: Sequence[float],
-                velocity: Sequence[float], pitch: float, roll: float, planar: bool
-                ) -> tuple[float, float, FloatArray]:
-    """The vehicle's loops (module docstring) for a whole flying mass [kg]: the pitch and roll
-    rates [rad/s] of the attitude reference model and the thrust force (3,) [N]."""
-    tv = p.velocity_time_constant_s
-    vy_cmd = 0.0 if planar else float(command[1])
-    pitch_cmd = min(max((command[0] - velocity[0]) / (G * tv), -p.max_tilt_rad), p.max_tilt_rad)
-    roll_cmd = min(max(-(vy_cmd - velocity[1]) / (G * tv), -p.max_tilt_rad), p.max_tilt_rad)
-    c = math.cos(pitch) * math.cos(roll)
-    thrust = min(max(mass_kg * (G + (command[2] - velocity[2]) / tv) / c, 0.0), p.max_thrust_n)
-    ta = p.attitude_time_constant_s
-    return ((pitch_cmd - pitch) / ta, 0.0 if planar else (roll_cmd - roll) / ta,
-            thrust * np.array([math.sin(pitch) * math.cos(roll), -math.sin(roll), c]))
+    @property
+    def loops(self) -> FlightLoops:
+        """The constants of the vehicle's loops (:func:`~.kernels.flight_loop`)."""
+        return FlightLoops(self.attitude_time_constant_s, self.velocity_time_constant_s,
+                           self.max_tilt_rad, self.max_thrust_n)
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,8 +123,8 @@ class QuadrotorSlungLoad:
 
     def __init__(self, params: QuadrotorParams) -> None:
         self.p = params
-        self.inv_mass = np.array([1.0 / params.vehicle_mass_kg, 1.0 / params.load_mass_kg])
-        self._length = np.array([params.cable_length_m])
+        self.kernel = SlungVehicle(params.loops, params.planar, params.vehicle_mass_kg,
+                                   params.load_mass_kg, params.cable_length_m)
 
     def initial_state(self) -> FloatArray:
         """Hovering 10 m up (5 m above the load on longer cables), the load hanging still."""
@@ -139,18 +134,10 @@ class QuadrotorSlungLoad:
         return x
 
     def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Vehicle and load accelerations under the loops of :func:`flight_loop`."""
-        p = self.p
-        pitch_rate, roll_rate, thrust = flight_loop(
-            p, p.vehicle_mass_kg + p.load_mass_kg, command, x[3:6], x[6], x[7], p.planar)
-        pos = np.vstack([x[0:3], x[8:11]])
-        vel = np.vstack([x[3:6], x[11:14]])
-        free = np.zeros((2, 3))
-        free[0] = thrust / p.vehicle_mass_kg
-        free[:, 2] -= G
-        acc = cable_accelerations(pos, vel, self.inv_mass, free, _CABLE, self._length, _ZERO,
-                                  _ZERO)
-        return np.concatenate([x[3:6], acc[0], [pitch_rate, roll_rate], x[11:14], acc[1]])
+        """Vehicle and load accelerations under the vehicle's loops (compiled,
+        :func:`~.kernels.slung_rhs`)."""
+        return slung_rhs(t_s, np.asarray(x, dtype=np.float64),
+                         np.asarray(command, dtype=np.float64), self.kernel)
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the load seen from the vehicle [rad]."""
@@ -212,6 +199,8 @@ class QuadrotorContainer(HungContainer):
         super().__init__(params)
         self.m_t = params.vehicle_mass_kg + params.container_mass_kg + params.liquid_mass_kg
         self.mu = self.m_s * self.l_s
+        self.kernel = ContainerVehicle(params.loops, self.m_t, self.s, self.mu, self.c, self.m1,
+                                       self.l_s, self.c_d)
 
     def linear_frequencies(self) -> tuple[float, float]:
         """Both modes [rad/s] with the attitude held level (no horizontal thrust): the vehicle
@@ -226,29 +215,11 @@ class QuadrotorContainer(HungContainer):
         x[1] = 10.0
         return x
 
-    def _mass_matrix(self, th: float, ph: float) -> FloatArray:
-        s, mu, m = self.s, self.mu, self.m_t
-        ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
-        cc = self.c * math.cos(th - ph)
-        return np.array([[m, 0.0, s * ct, mu * cp], [0.0, m, s * st, mu * sp],
-                         [s * ct, s * st, self.m1, cc], [mu * cp, mu * sp, cc, mu * self.l_s]])
-
     def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """The loops of :func:`flight_loop` and Lagrange's equations (module docstring)."""
-        vx, vz = x[2], x[3]
-        th, thd, ph, phd = x[5], x[6], x[7], x[8]
-        pitch_rate, _, thrust = flight_loop(self.p, self.m_t, command, (vx, 0.0, vz), x[4], 0.0,
-                                            True)
-        s, mu, c = self.s, self.mu, self.c
-        st, ct, sp, cp = math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
-        sd = math.sin(th - ph)
-        psid = self.c_d * (phd - thd)
-        force = np.array([thrust[0] + s * st * thd**2 + mu * sp * phd**2,
-                          thrust[2] - self.m_t * G - s * ct * thd**2 - mu * cp * phd**2,
-                          -c * sd * phd**2 - s * G * st + psid,
-                          c * sd * thd**2 - mu * G * sp - psid])
-        xdd, zdd, thdd, phdd = np.linalg.solve(self._mass_matrix(th, ph), force)
-        return np.array([vx, vz, xdd, zdd, pitch_rate, thd, thdd, phd, phdd])
+        """The vehicle's loops and Lagrange's equations (module docstring; compiled,
+        :func:`~.kernels.container_flight_rhs`)."""
+        return container_flight_rhs(t_s, np.asarray(x, dtype=np.float64),
+                                    np.asarray(command, dtype=np.float64), self.kernel)
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the cable's angle from the vertical [rad]."""
@@ -258,7 +229,7 @@ class QuadrotorContainer(HungContainer):
         """Kinetic energy (the mass matrix's quadratic form) plus potential energy [J]."""
         qd = x[[2, 3, 6, 8]]
         th, ph = x[5], x[7]
-        return float(0.5 * qd @ self._mass_matrix(th, ph) @ qd + G * (
+        return float(0.5 * qd @ container_mass_matrix(th, ph, self.kernel) @ qd + G * (
             self.m_t * x[1] - self.s * math.cos(th) - self.mu * math.cos(ph)))
 
     def cable_length(self, x: FloatArray) -> float | None:
@@ -272,8 +243,9 @@ class QuadrotorContainer(HungContainer):
 
     def joints(self, x: FloatArray, command: FloatArray) -> Joints:
         """Vehicle position and pitch, cable swing, slosh angle and wall elevation."""
-        pitch_rate, _, _ = flight_loop(self.p, self.m_t, command, (x[2], 0.0, x[3]), x[4], 0.0,
-                                       True)
+        pitch_rate, _, _ = flight_loop(self.p.loops, self.m_t,
+                                       np.asarray(command, dtype=np.float64), x[2], 0.0, x[3],
+                                       x[4], 0.0, True)
         return {'x': (float(x[0]), float(x[2])), 'z': (float(x[1]), float(x[3])),
                 'pitch': (float(x[4]), pitch_rate), 'swing_x': (float(x[5]), float(x[6])),
                 'slosh_angle': (float(x[7] - x[5]), float(x[8] - x[6])),

@@ -32,6 +32,10 @@ of :mod:`.cranes`, one load particle (single pendulum) or hook and payload (doub
 a suspension point that the drives carry.
 
 **Dual cranes** (:func:`dual_rhs`, :class:`DualBar`): the rigid bar on two cables of :mod:`.dual`.
+
+**Aerial vehicles** (:func:`flight_loop`; :func:`slung_rhs`, :class:`SlungVehicle`;
+:func:`container_flight_rhs`, :class:`ContainerVehicle`): the quadrotor or helicopter with a slung
+load and the quadrotor carrying a liquid container of :mod:`.aerial`.
 """
 
 from __future__ import annotations
@@ -310,7 +314,122 @@ def dual_rhs(t_s: float, x: FloatArray, command: FloatArray, p: DualBar) -> Floa
     return out
 
 
-RHS = {SuspendedLoad: suspended_rhs, DualBar: dual_rhs}
+class FlightLoops(NamedTuple):
+    """Constants of :func:`flight_loop`: the vehicle's attitude and velocity loops (SI units)."""
+
+    attitude_time_constant_s: float
+    velocity_time_constant_s: float
+    max_tilt_rad: float
+    max_thrust_n: float
+
+
+@njit(cache=True)
+def flight_loop(p: FlightLoops, mass_kg: float, command: FloatArray, vx: float, vy: float,
+                vz: float, pitch: float, roll: float, planar: bool
+                ) -> tuple[float, float, FloatArray]:
+    r"""A vehicle's loops for a whole flying mass [kg] (:mod:`.aerial` docstring): the pitch and
+    roll rates [rad/s] of the attitude reference model and the thrust force (3,) [N].
+
+    Tilt command :math:`(v_{cmd} - v)/(g\tau_v)` within ``max_tilt_rad``; thrust holding
+    :math:`m(g + (v_{z,cmd} - v_z)/\tau_v)` vertical within ``max_thrust_n``."""
+    tv = p.velocity_time_constant_s
+    vy_cmd = 0.0 if planar else command[1]
+    pitch_cmd = min(max((command[0] - vx) / (G * tv), -p.max_tilt_rad), p.max_tilt_rad)
+    roll_cmd = min(max(-(vy_cmd - vy) / (G * tv), -p.max_tilt_rad), p.max_tilt_rad)
+    c = math.cos(pitch) * math.cos(roll)
+    thrust = min(max(mass_kg * (G + (command[2] - vz) / tv) / c, 0.0), p.max_thrust_n)
+    ta = p.attitude_time_constant_s
+    force = np.empty(3)
+    force[0] = thrust * math.sin(pitch) * math.cos(roll)
+    force[1] = -thrust * math.sin(roll)
+    force[2] = thrust * c
+    return (pitch_cmd - pitch) / ta, 0.0 if planar else (roll_cmd - roll) / ta, force
+
+
+class SlungVehicle(NamedTuple):
+    """Constants of :func:`slung_rhs`: a vehicle's loops, masses [kg] and cable [m]."""
+
+    loops: FlightLoops
+    planar: bool
+    vehicle_mass_kg: float
+    load_mass_kg: float
+    cable_length_m: float
+
+
+@njit(cache=True)
+def slung_rhs(t_s: float, x: FloatArray, command: FloatArray, p: SlungVehicle) -> FloatArray:
+    """State derivative of a vehicle with a slung load (:mod:`.aerial`): position, velocity,
+    pitch and roll of the vehicle, then the load's position and velocity."""
+    pitch_rate, roll_rate, thrust = flight_loop(
+        p.loops, p.vehicle_mass_kg + p.load_mass_kg, command, x[3], x[4], x[5], x[6], x[7],
+        p.planar)
+    pos = np.empty((2, 3))
+    vel = np.empty((2, 3))
+    free = np.zeros((2, 3))
+    for i in range(3):
+        pos[0, i], pos[1, i] = x[i], x[8 + i]
+        vel[0, i], vel[1, i] = x[3 + i], x[11 + i]
+        free[0, i] = thrust[i] / p.vehicle_mass_kg
+    free[0, 2] -= G
+    free[1, 2] -= G
+    inv_mass = np.array([1.0 / p.vehicle_mass_kg, 1.0 / p.load_mass_kg])
+    acc = cable_accelerations(pos, vel, inv_mass, free, np.array([[1, 0]]),
+                              np.array([p.cable_length_m]), np.zeros(1), np.zeros(1))
+    out = np.empty(14)
+    out[0:3], out[3:6], out[6], out[7] = x[3:6], acc[0], pitch_rate, roll_rate
+    out[8:11], out[11:14] = x[11:14], acc[1]
+    return out
+
+
+class ContainerVehicle(NamedTuple):
+    """Constants of :func:`container_flight_rhs` (:mod:`.aerial`, the symbols of
+    :class:`~.sloshing.HungContainer`): loops, whole mass :math:`M_t` [kg], :math:`S` [kg m],
+    :math:`\\mu = m_sl_s` [kg m], :math:`c` and :math:`M_1` [kg m^2], :math:`l_s` [m] and the
+    slosh damping :math:`c_d` [N m s]."""
+
+    loops: FlightLoops
+    total_mass_kg: float
+    s: float
+    mu: float
+    c: float
+    m1: float
+    l_s: float
+    c_d: float
+
+
+@njit(cache=True)
+def container_mass_matrix(th: float, ph: float, p: ContainerVehicle) -> FloatArray:
+    """The mass matrix of :math:`q = (x, z, \\theta, \\varphi)` (:mod:`.aerial` docstring)."""
+    s, mu, m = p.s, p.mu, p.total_mass_kg
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ph), math.sin(ph)
+    cc = p.c * math.cos(th - ph)
+    return np.array([[m, 0.0, s * ct, mu * cp], [0.0, m, s * st, mu * sp],
+                     [s * ct, s * st, p.m1, cc], [mu * cp, mu * sp, cc, mu * p.l_s]])
+
+
+@njit(cache=True)
+def container_flight_rhs(t_s: float, x: FloatArray, command: FloatArray, p: ContainerVehicle
+                         ) -> FloatArray:
+    """State derivative of a quadrotor carrying a sloshing container (:mod:`.aerial`): the
+    loops of :func:`flight_loop` (planar) and Lagrange's equations."""
+    vx, vz = x[2], x[3]
+    th, thd, ph, phd = x[5], x[6], x[7], x[8]
+    pitch_rate, _, thrust = flight_loop(p.loops, p.total_mass_kg, command, vx, 0.0, vz, x[4],
+                                        0.0, True)
+    s, mu, c = p.s, p.mu, p.c
+    st, ct, sp, cp = math.sin(th), math.cos(th), math.sin(ph), math.cos(ph)
+    sd = math.sin(th - ph)
+    psid = p.c_d * (phd - thd)
+    force = np.array([thrust[0] + s * st * thd ** 2 + mu * sp * phd ** 2,
+                      thrust[2] - p.total_mass_kg * G - s * ct * thd ** 2 - mu * cp * phd ** 2,
+                      -c * sd * phd ** 2 - s * G * st + psid,
+                      c * sd * thd ** 2 - mu * G * sp - psid])
+    qdd = _solve_definite(container_mass_matrix(th, ph, p), force)  # a mass matrix: definite
+    return np.array([vx, vz, qdd[0], qdd[1], pitch_rate, thd, qdd[2], phd, qdd[3]])
+
+
+RHS = {SuspendedLoad: suspended_rhs, DualBar: dual_rhs, SlungVehicle: slung_rhs,
+       ContainerVehicle: container_flight_rhs}
 
 
 def rhs(t_s: float, x: FloatArray, command: FloatArray, p: NamedTuple) -> FloatArray:
