@@ -72,10 +72,14 @@ def smoother(env: dict[str, str], *params: str) -> Iterator[tuple[subprocess.Pop
         yield proc, probe
     finally:
         probe.close()
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
+        for grace in (2.0, 15.0):  # a second SIGINT cuts a shaped stop on exit short
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=grace)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+        else:
             proc.kill()
 
 

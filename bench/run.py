@@ -129,7 +129,7 @@ def main() -> None:
     ap.add_argument('--quick', action='store_true', help='one small run of each part (CI)')
     ap.add_argument('--out', type=Path, default=OUT, help='folder for results.md/json')
     args = ap.parse_args()
-    from bench import commissioning, node_cost, positioning, reliability, sweeps, swing
+    from bench import commissioning, memory, node_cost, positioning, reliability, sweeps, swing
 
     quick = args.quick
     ticks, reps, hour, replay_s, node_s = (
@@ -149,6 +149,7 @@ def main() -> None:
     tracking = commissioning.tracker_convergence(quick)
     commissioned = commissioning.commissioned(quick)
     sweep = sweeps.throughput(quick)
+    long_bags = memory.long_bags(quick)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     latency = [node_cost.paired_latency(r, node_s, env) for r in (100.0, 500.0)]
     faults = reliability.run_all(env, quick)
@@ -160,7 +161,8 @@ def main() -> None:
                'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'latency': latency,
                'tick_to_publish': tick_pub, 'ei_family': ei, 'moves': moves,
                'stop_prediction': stops, 'reliability': faults, 'identify_speed': ident_speed,
-               'tracking': tracking, 'commissioned': commissioned, 'sweep': sweep}
+               'tracking': tracking, 'commissioned': commissioned, 'sweep': sweep,
+               'long_bags': long_bags}
     lines = [f'# Benchmark results ({meta["date"]}, Python {meta["python"]}, {meta["machine"]}'
              f'{", quick" if quick else ""}; {meta["seconds"]:.0f} s)', '']
     lines += ['## 1. Swing removed per second of delay', '',
@@ -264,6 +266,14 @@ def main() -> None:
     lines += [f'| {r["executor"]} | {r["runs"]} | {r["wall_s"]:.1f} | {r["runs_per_s"]:.2f} | '
               f'{r["speedup"]:.2f} | {"yes" if r["identical"] else "NO"} |'
               for r in sweep['rows']]
+    lines += ['', 'Long bags through the command line (random teleoperation, bridge-crane config; '
+              'each command its own process; peak resident memory of that process):', '',
+              '| bag | replay --plant bridge_crane [s] | x real time | peak [MB] | report [s] | '
+              'peak [MB] | report --json [s] | peak [MB] |', '|---|---|---|---|---|---|---|---|']
+    lines += [f'| {r["bag_s"] / 60:g} min | {r["replay_s"]:.1f} | '
+              f'{r["replay_real_time_factor"]:.0f} | {r["replay_mb"]:.0f} | {r["report_s"]:.1f} | '
+              f'{r["report_mb"]:.0f} | {r["report_json_s"]:.1f} | {r["report_json_mb"]:.0f} |'
+              for r in long_bags]
     lines += ['']
     est, fl, so, cj = (faults[k] for k in ('estop', 'flood', 'soak', 'clock_jump'))
     lines += ['## 5. Reliability (a real smoother_node process, probed over DDS)', '',
