@@ -95,7 +95,12 @@ class VelocityDrive:
 
 
 class Plant(Protocol):
-    """A simulated machine driven by the velocity command the drive would get."""
+    """A simulated machine driven by the velocity command the drive would get.
+
+    A plant whose equations are compiled also has a ``kernel`` attribute, the constants its
+    compiled right-hand side takes (:mod:`.kernels`); :func:`~.simulate.step` then advances it
+    in machine code.
+    """
 
     name: str
     state_labels: tuple[str, ...]
