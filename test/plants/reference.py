@@ -1,4 +1,5 @@
-"""An independent integrator for the plant tests: DOP853 (scipy's solve_ivp) command by command."""
+"""Independent integrators for the plant tests: DOP853 (scipy's solve_ivp) command by command,
+and classical RK4 written out in Python over a plant's ``rhs``."""
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -20,3 +21,12 @@ def dop853_error(plant, cmd, rate, measure=None):
         x = sol.y[:, -1]
         err = max(err, float(np.max(np.abs(np.subtract(measure(x), measure(tr.x[k + 1]))))))
     return tr, err
+
+
+def rk4_step(f, t, x, h):
+    """One classical Runge-Kutta step of size ``h`` [s] of x' = f(t, x)."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

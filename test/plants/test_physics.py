@@ -8,8 +8,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.special import ellipk
 
-from test.plants.reference import dop853_error
-from vib_smoother_ros.plants.base import modes, rk4_step, swing_of
+from test.plants.reference import dop853_error, rk4_step
+from vib_smoother_ros.plants.base import modes, swing_of
 from vib_smoother_ros.plants.registry import PLANTS, make_plant
 from vib_smoother_ros.plants.simulate import simulate, step
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz, pendulum_hz, slung_load_hz
@@ -55,17 +55,18 @@ def test_rk4_matches_solve_ivp_over_60_s_of_motion():
 
 
 GUST = {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05}
+MOVING = {'bridge_crane': GUST, 'double_pendulum': GUST, 'tower_crane': GUST,
+          'dual_crane': {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05},
+          'quadrotor_slung_container': {'slosh_damping_ratio': 0.05},
+          'flexible_link': {'link_model': 'coupled_duffing'},
+          'sloshing_tank': {'planar': False, 'slosh_model': 'duffing'}}
 
 
-@pytest.mark.parametrize(('name', 'params'), [
-    ('bridge_crane', GUST), ('double_pendulum', GUST), ('tower_crane', GUST),
-    ('dual_crane', {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05}),
-    ('quadrotor_slung_load', {}), ('quadrotor_slung_container', {'slosh_damping_ratio': 0.05})])
-def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name, params):
-    """simulate.step on a compiled plant (kernels.advance) is base.rk4_step over its rhs: the
-    same substeps, at the same times (a gust makes the equations time-dependent)."""
-    plant = make_plant(name, params)
-    assert plant.kernel is not None
+@pytest.mark.parametrize('entry', PLANTS, ids=lambda e: e.name)
+def test_the_compiled_loop_is_rk4_of_the_plants_rhs(entry):
+    """simulate.step (kernels.advance) is RK4 written out in Python over the plant's rhs: the
+    same substeps, at the same times (a gust makes the crane's equations time-dependent)."""
+    plant = make_plant(entry.name, MOVING.get(entry.name, {}))
     x = y = plant.initial_state()
     cmd = np.array([0.8, 0.4, 0.2, 0.0, 0.0, 0.1])
     dt, n = 0.02, 4
@@ -74,7 +75,7 @@ def test_the_compiled_loop_is_rk4_of_the_plants_rhs(name, params):
         for j in range(n):
             y = rk4_step(lambda tt, xx: plant.rhs(tt, xx, cmd), k * dt + j * dt / n, y, dt / n)
     assert_allclose(x, y, rtol=1e-12, atol=1e-12)
-    assert np.abs(x - plant.initial_state()).max() > 0.5  # it really moved
+    assert np.abs(x - plant.initial_state()).max() > 0.05  # it really moved
 
 
 @pytest.mark.parametrize('length', [2.0, 10.0, 40.0])

@@ -42,15 +42,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import ParamError, check, param
-from vib_smoother_ros.plants.base import Joints, angle_and_rate
+from vib_smoother_ros.plants.base import Compiled, Joints, angle_and_rate
 from vib_smoother_ros.plants.kernels import (
     ContainerVehicle,
     FlightLoops,
     SlungVehicle,
-    container_flight_rhs,
     container_mass_matrix,
     flight_loop,
-    slung_rhs,
 )
 from vib_smoother_ros.plants.sloshing import (
     ContainerFields,
@@ -114,7 +112,7 @@ class HelicopterParams(QuadrotorParams):
                                   lo=0.01, hi=200.0)
 
 
-class QuadrotorSlungLoad:
+class QuadrotorSlungLoad(Compiled):
     """A vehicle tracking a velocity command through its attitude loop, with a slung load."""
 
     name = 'quadrotor_slung_load'
@@ -132,12 +130,6 @@ class QuadrotorSlungLoad:
         x[2] = max(10.0, self.p.cable_length_m + 5.0)
         x[10] = x[2] - self.p.cable_length_m
         return x
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Vehicle and load accelerations under the vehicle's loops (compiled,
-        :func:`~.kernels.slung_rhs`)."""
-        return slung_rhs(t_s, np.asarray(x, dtype=np.float64),
-                         np.asarray(command, dtype=np.float64), self.kernel)
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the load seen from the vehicle [rad]."""
@@ -189,7 +181,7 @@ class QuadrotorContainerParams(VehicleParams, LiquidFields, ContainerFields):
             raise ParamError('quadrotor_slung_container models a rectangular container')
 
 
-class QuadrotorContainer(HungContainer):
+class QuadrotorContainer(Compiled, HungContainer):
     """A quadrotor carrying a sloshing container on a cable (module docstring)."""
 
     name = 'quadrotor_slung_container'
@@ -214,12 +206,6 @@ class QuadrotorContainer(HungContainer):
         x = np.zeros(9)
         x[1] = 10.0
         return x
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """The vehicle's loops and Lagrange's equations (module docstring; compiled,
-        :func:`~.kernels.container_flight_rhs`)."""
-        return container_flight_rhs(t_s, np.asarray(x, dtype=np.float64),
-                                    np.asarray(command, dtype=np.float64), self.kernel)
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the cable's angle from the vertical [rad]."""

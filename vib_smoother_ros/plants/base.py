@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
 from vib_smoother_ros.params import check, param
+from vib_smoother_ros.plants import kernels
 from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S, drive_acceleration
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Mapping
+    from collections.abc import Mapping
 
     from vib_smoother_ros.types import FloatArray
 
@@ -97,13 +98,13 @@ class VelocityDrive:
 class Plant(Protocol):
     """A simulated machine driven by the velocity command the drive would get.
 
-    A plant whose equations are compiled also has a ``kernel`` attribute, the constants its
-    compiled right-hand side takes (:mod:`.kernels`); :func:`~.simulate.step` then advances it
-    in machine code.
+    Its equations are compiled (:mod:`.kernels`): ``kernel`` holds the constants its compiled
+    right-hand side takes, and :func:`~.simulate.step` advances it in machine code.
     """
 
     name: str
     state_labels: tuple[str, ...]
+    kernel: NamedTuple
 
     def initial_state(self) -> FloatArray:
         """State at rest in its configured pose."""
@@ -134,14 +135,15 @@ class Plant(Protocol):
         ...
 
 
-def rk4_step(f: Callable[[float, FloatArray], FloatArray], t: float, x: FloatArray, h: float
-             ) -> FloatArray:
-    """One classical Runge-Kutta step of size ``h`` [s] (local error O(h^5))."""
-    k1 = f(t, x)
-    k2 = f(t + h / 2, x + h / 2 * k1)
-    k3 = f(t + h / 2, x + h / 2 * k2)
-    k4 = f(t + h, x + h * k3)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+class Compiled:
+    """Mixin of the plants: ``rhs`` from the compiled right-hand side of ``kernel``."""
+
+    kernel: NamedTuple
+
+    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
+        """State derivative under a 6-vector velocity command (:func:`.kernels.rhs`)."""
+        return kernels.rhs(t_s, np.asarray(x, dtype=np.float64),
+                           np.asarray(command, dtype=np.float64), self.kernel)
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,8 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
-from vib_smoother_ros.plants.kernels import SuspendedLoad, suspended_rhs, suspension_point
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.kernels import SuspendedLoad, suspension_point
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -88,7 +88,7 @@ class TowerCraneParams(LoadParams):
                                          lo=1e-4, hi=100.0)
 
 
-class _Suspended:
+class _Suspended(Compiled):
     """Shared machinery: the drives carry the suspension point, load particles hang below it.
 
     The equations of motion are compiled (:func:`~.kernels.suspended_rhs` with this crane's
@@ -142,11 +142,6 @@ class _Suspended:
     def _particles(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         nd, n = self._nd, self.n
         return (x[nd:nd + 3 * n].reshape(n, 3), x[nd + 3 * n:].reshape(n, 3))
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """State derivative: drives, then particle velocities and accelerations."""
-        return suspended_rhs(t_s, np.asarray(x, dtype=np.float64),
-                             np.asarray(command, dtype=np.float64), self.kernel)
 
     def cable_vector(self, x: FloatArray) -> FloatArray:
         """Vector from the suspension point to the hook (first load particle) [m]."""

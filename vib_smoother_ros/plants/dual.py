@@ -38,8 +38,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import DriveParams, Joints, angle_and_rate
-from vib_smoother_ros.plants.kernels import DualBar, dual_rhs
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.kernels import DualBar
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -91,7 +91,7 @@ class DualCraneParams(DriveParams):
         return self.bar_mass_kg * self.bar_length_m**2 / 12.0
 
 
-class DualCrane:
+class DualCrane(Compiled):
     """Two trolleys with hoists and a slung bar (module docstring)."""
 
     name = 'dual_crane'
@@ -123,12 +123,6 @@ class DualCrane:
         pos = np.array([[x[0], x[1], 0.0], [x[2], x[3], 0.0]])
         vel = np.array([[x[4], x[5], 0.0], [x[6], x[7], 0.0]])
         return pos, vel
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Drives, hoist and the constrained bar (module docstring; compiled,
-        :func:`~.kernels.dual_rhs`)."""
-        return dual_rhs(t_s, np.asarray(x, dtype=np.float64),
-                        np.asarray(command, dtype=np.float64), self.kernel)
 
     def _hang(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The bar's centre seen from the trolleys' midpoint, and its rate [m, m/s]."""

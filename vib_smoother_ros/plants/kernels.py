@@ -36,6 +36,10 @@ a suspension point that the drives carry.
 **Aerial vehicles** (:func:`flight_loop`; :func:`slung_rhs`, :class:`SlungVehicle`;
 :func:`container_flight_rhs`, :class:`ContainerVehicle`): the quadrotor or helicopter with a slung
 load and the quadrotor carrying a liquid container of :mod:`.aerial`.
+
+**Links, tanks and slung beams** (:func:`link_rhs`, :func:`tank_rhs`, :func:`hung_slosh_rhs`,
+:func:`link_slosh_rhs`, :func:`beam_rhs` with their constants): the modal and Lagrangian models of
+:mod:`.link`, :mod:`.sloshing` and :mod:`.payload`.
 """
 
 from __future__ import annotations
@@ -428,8 +432,193 @@ def container_flight_rhs(t_s: float, x: FloatArray, command: FloatArray, p: Cont
     return np.array([vx, vz, qdd[0], qdd[1], pitch_rate, thd, qdd[2], phd, qdd[3]])
 
 
+class LinkModes(NamedTuple):
+    """Constants of :func:`link_rhs` (:mod:`.link`): the joint drive, the bending modes'
+    circular frequencies [rad/s], damping ratios and participations [m], and the cubic
+    stiffness ``epsilon`` x ``eta`` (eight coefficients, :class:`~.link.LinkParams`);
+    ``two``: the second mode is simulated."""
+
+    time_constant_s: float
+    max_acceleration: float
+    two: bool
+    omega_1: float
+    omega_2: float
+    damping_1: float
+    damping_2: float
+    participation_1_m: float
+    participation_2_m: float
+    epsilon: float
+    eta: tuple[float, float, float, float, float, float, float, float]
+
+
+@njit(cache=True)
+def link_rhs(t_s: float, x: FloatArray, command: FloatArray, p: LinkModes) -> FloatArray:
+    """State derivative of a flexible link (:mod:`.link` docstring): joint drive, then the
+    modal equations with their cubic couplings."""
+    e, eps = p.eta, p.epsilon
+    gdd = drive_acceleration(command[5], x[1], p.time_constant_s, p.max_acceleration)
+    q1, v1, q2, v2 = x[2], x[3], x[4], x[5]
+    c1 = eps * (e[0] * q1 ** 3 + e[1] * q1 * q2 ** 2 + e[2] * q1 ** 2 * q2 + e[3] * q2 ** 3)
+    a1 = (-2 * p.damping_1 * p.omega_1 * v1 - p.omega_1 ** 2 * q1 - c1
+          - p.participation_1_m * gdd)
+    a2 = 0.0
+    if p.two:
+        c2 = eps * (e[4] * q1 ** 3 + e[5] * q1 * q2 ** 2 + e[6] * q1 ** 2 * q2 + e[7] * q2 ** 3)
+        a2 = (-2 * p.damping_2 * p.omega_2 * v2 - p.omega_2 ** 2 * q2 - c2
+              - p.participation_2_m * gdd)
+    return np.array([x[1], gdd, v1, a1, v2, a2])
+
+
+class TankModes(NamedTuple):
+    """Constants of :func:`tank_rhs` (:mod:`.sloshing`): the drives, ``modes_per_axis`` slosh
+    modes along x then as many along y, their circular frequencies [rad/s] and participations
+    ``gamma`` [-], one damping ratio, and the cubic coefficients of each family's first mode
+    [1/(m^2 s^2)] (0: linear)."""
+
+    time_constant_s: float
+    max_acceleration: float
+    planar: bool
+    modes_per_axis: int
+    damping_ratio: float
+    omega: FloatArray
+    gamma: FloatArray
+    epsilon_x: float
+    epsilon_y: float
+
+
+@njit(cache=True)
+def tank_rhs(t_s: float, x: FloatArray, command: FloatArray, p: TankModes) -> FloatArray:
+    """State derivative of a sloshing tank (:mod:`.sloshing` docstring): drives, then every
+    mode's equation driven by its family's acceleration."""
+    tau, amax, n = p.time_constant_s, p.max_acceleration, p.modes_per_axis
+    ax = drive_acceleration(command[0], x[2], tau, amax)
+    ay = 0.0 if p.planar else drive_acceleration(command[1], x[3], tau, amax)
+    out = np.empty_like(x)
+    out[0], out[1], out[2], out[3] = x[2], x[3], ax, ay
+    for j in range(2 * n):
+        i = 4 + 2 * j
+        q, v, w = x[i], x[i + 1], p.omega[j]
+        acc = -2.0 * p.damping_ratio * w * v - w * w * q - p.gamma[j] * (ax if j < n else ay)
+        if j == 0:
+            acc -= p.epsilon_x * q ** 3
+        elif j == n:
+            acc -= p.epsilon_y * q ** 3
+        out[i], out[i + 1] = v, acc
+    return out
+
+
+@njit(cache=True)
+def solve2(a11: float, a12: float, a22: float, r1: float, r2: float) -> tuple[float, float]:
+    """The symmetric 2 x 2 system [[a11, a12], [a12, a22]] x = r, by Cramer's rule."""
+    det = a11 * a22 - a12 * a12
+    return (r1 * a22 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
+
+
+class HungSlosh(NamedTuple):
+    """Constants of :func:`hung_slosh_rhs`: the trolley drive and the crane-hung container's
+    :math:`M_1, c` [kg m^2], :math:`S` [kg m], :math:`m_sl_s` [kg m], :math:`l_s` [m] and
+    :math:`c_d` [N m s] (:class:`~.sloshing.PendulumSloshing`)."""
+
+    time_constant_s: float
+    max_acceleration: float
+    m1: float
+    c: float
+    s: float
+    ms_ls: float
+    l_s: float
+    c_d: float
+
+
+@njit(cache=True)
+def hung_slosh_rhs(t_s: float, x: FloatArray, command: FloatArray, p: HungSlosh) -> FloatArray:
+    """State derivative of a crane-hung liquid container: trolley drive, then Lagrange's
+    equations in the cable angle and the slosh pendulum's angle."""
+    a = drive_acceleration(command[0], x[1], p.time_constant_s, p.max_acceleration)
+    th, thd, ph, phd = x[2], x[3], x[4], x[5]
+    d = th - ph
+    cos_d, sin_d = math.cos(d), math.sin(d)
+    psid = phd - thd
+    r1 = (-p.c * sin_d * phd * phd - p.s * (a * math.cos(th) + G * math.sin(th))
+          + p.c_d * psid)
+    r2 = (p.c * sin_d * thd * thd - p.ms_ls * (a * math.cos(ph) + G * math.sin(ph))
+          - p.c_d * psid)
+    thdd, phdd = solve2(p.m1, p.c * cos_d, p.ms_ls * p.l_s, r1, r2)
+    return np.array([x[1], a, thd, thdd, phd, phdd])
+
+
+class LinkSlosh(NamedTuple):
+    """Constants of :func:`link_slosh_rhs` (:class:`~.sloshing.LinkSloshing`): the joint drive,
+    the link's modal mass, stiffness and damping, the slosh mass and length, its damping, and
+    the participations of the joint acceleration in both equations (SI units)."""
+
+    time_constant_s: float
+    max_acceleration: float
+    m_b: float
+    k_b: float
+    c_b: float
+    m_s: float
+    l_s: float
+    c_s: float
+    f_w: float
+    f_phi: float
+
+
+@njit(cache=True)
+def link_slosh_rhs(t_s: float, x: FloatArray, command: FloatArray, p: LinkSlosh) -> FloatArray:
+    """State derivative of a flexible link carrying a liquid container: joint drive, then
+    Lagrange's equations in the tip deflection and the slosh angle."""
+    alpha = drive_acceleration(command[5], x[1], p.time_constant_s, p.max_acceleration)
+    w, wd, ph, phd = x[2], x[3], x[4], x[5]
+    c, s = math.cos(ph), math.sin(ph)
+    ms_ls = p.m_s * p.l_s
+    r1 = -p.k_b * w - p.c_b * wd + ms_ls * s * phd * phd - p.f_w * alpha
+    r2 = -ms_ls * G * s - p.c_s * phd - p.f_phi * c * alpha
+    wdd, phdd = solve2(p.m_b + p.m_s, ms_ls * c, ms_ls * p.l_s, r1, r2)
+    return np.array([x[1], alpha, wd, wdd, phd, phdd])
+
+
+class SlungBeam(NamedTuple):
+    """Constants of :func:`beam_rhs` (:mod:`.payload`): the trolley drive, hook and beam masses
+    [kg], cable :math:`l_1` and hook-to-centre distance :math:`d` [m], the beam's centroidal
+    inertia [kg m^2]."""
+
+    time_constant_s: float
+    max_acceleration: float
+    hook_mass_kg: float
+    beam_mass_kg: float
+    cable_m: float
+    centre_m: float
+    inertia_kgm2: float
+
+
+@njit(cache=True)
+def beam_mass_matrix(th1: float, th2: float, p: SlungBeam) -> FloatArray:
+    """The mass matrix of the hook and beam angles (:mod:`.payload` docstring)."""
+    m1, m2, l1, d = p.hook_mass_kg, p.beam_mass_kg, p.cable_m, p.centre_m
+    c = math.cos(th1 - th2)
+    return np.array([[(m1 + m2) * l1 * l1, m2 * l1 * d * c],
+                     [m2 * l1 * d * c, m2 * d * d + p.inertia_kgm2]])
+
+
+@njit(cache=True)
+def beam_rhs(t_s: float, x: FloatArray, command: FloatArray, p: SlungBeam) -> FloatArray:
+    """State derivative of a trolley carrying a hook and a slung beam: drive, then Lagrange's
+    equations in both angles."""
+    a = drive_acceleration(command[0], x[1], p.time_constant_s, p.max_acceleration)
+    m1, m2, l1, d = p.hook_mass_kg, p.beam_mass_kg, p.cable_m, p.centre_m
+    th1, th2, w1, w2 = x[2], x[3], x[4], x[5]
+    mass = beam_mass_matrix(th1, th2, p)
+    s = math.sin(th1 - th2)
+    f1 = (-m2 * l1 * d * s * w2 * w2 - (m1 + m2) * G * l1 * math.sin(th1)
+          - (m1 + m2) * l1 * a * math.cos(th1))
+    f2 = m2 * l1 * d * s * w1 * w1 - m2 * G * d * math.sin(th2) - m2 * d * a * math.cos(th2)
+    acc1, acc2 = solve2(mass[0, 0], mass[0, 1], mass[1, 1], f1, f2)
+    return np.array([x[1], a, w1, w2, acc1, acc2])
+
+
 RHS = {SuspendedLoad: suspended_rhs, DualBar: dual_rhs, SlungVehicle: slung_rhs,
-       ContainerVehicle: container_flight_rhs}
+       ContainerVehicle: container_flight_rhs, LinkModes: link_rhs, TankModes: tank_rhs,
+       HungSlosh: hung_slosh_rhs, LinkSlosh: link_slosh_rhs, SlungBeam: beam_rhs}
 
 
 def rhs(t_s: float, x: FloatArray, command: FloatArray, p: NamedTuple) -> FloatArray:

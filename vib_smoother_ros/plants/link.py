@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import DriveParams, Joints
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints
+from vib_smoother_ros.plants.kernels import LinkModes
 
 if TYPE_CHECKING:
     from vib_smoother_ros.types import FloatArray
@@ -60,7 +61,7 @@ class LinkParams(DriveParams):
                                    lo=-1e9, hi=1e9)
 
 
-class FlexibleLink:
+class FlexibleLink(Compiled):
     """Rotating joint (``angular.z``) and a flexible link's bending mode(s)."""
 
     name = 'flexible_link'
@@ -68,7 +69,6 @@ class FlexibleLink:
 
     def __init__(self, params: LinkParams) -> None:
         self.p = params
-        self.drive = params.drive
         self.w1 = 2 * math.pi * params.frequency_hz
         self.w2 = 2 * math.pi * params.frequency2_hz
         if params.link_model == 'duffing':
@@ -79,25 +79,14 @@ class FlexibleLink:
         self.eps = 0.0 if params.link_model == 'linear' else params.epsilon
         f_top = max(params.frequency_hz, params.frequency2_hz if self.two else 0.0)
         self.max_step_s = min(0.005, 1.0 / (400.0 * f_top))  # RK4 substep: 400 per period
+        self.kernel = LinkModes(
+            params.drive_time_constant_s, params.drive_max_acceleration, self.two, self.w1,
+            self.w2, params.damping_ratio, params.damping2_ratio, params.participation_m,
+            params.participation2_m, self.eps, tuple(float(v) for v in self.eta))
 
     def initial_state(self) -> FloatArray:
         """At rest, undeflected."""
         return np.zeros(6)
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Joint drive and the modal equations (module docstring)."""
-        p, e, eps = self.p, self.eta, self.eps
-        gdd = self.drive.acceleration(float(command[5]), x[1])
-        q1, v1, q2, v2 = x[2], x[3], x[4], x[5]
-        c1 = eps * (e[0] * q1**3 + e[1] * q1 * q2**2 + e[2] * q1**2 * q2 + e[3] * q2**3)
-        a1 = -2 * p.damping_ratio * self.w1 * v1 - self.w1**2 * q1 - c1 - p.participation_m * gdd
-        if self.two:
-            c2 = eps * (e[4] * q1**3 + e[5] * q1 * q2**2 + e[6] * q1**2 * q2 + e[7] * q2**3)
-            a2 = (-2 * p.damping2_ratio * self.w2 * v2 - self.w2**2 * q2 - c2
-                  - p.participation2_m * gdd)
-        else:
-            a2 = 0.0
-        return np.array([x[1], gdd, v1, a1, v2, a2])
 
     def nonlinear_frequencies_hz(self, a1: float, a2: float = 0.0) -> tuple[float, float]:
         r"""Amplitude-corrected modal frequencies [Hz] (multiple scales, docs/theory.md 5.4).

@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import DriveParams, Joints
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints
+from vib_smoother_ros.plants.kernels import SlungBeam, beam_mass_matrix
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -62,7 +63,7 @@ class BeamParams(DriveParams):
         return self.payload_mass_kg * self.beam_length_m**2 / 12.0
 
 
-class DistributedPayloadCrane:
+class DistributedPayloadCrane(Compiled):
     """Planar trolley (``linear.x``), hook and slung beam."""
 
     name = 'distributed_payload'
@@ -70,32 +71,14 @@ class DistributedPayloadCrane:
 
     def __init__(self, params: BeamParams) -> None:
         self.p = params
-        self.drive = params.drive
+        self.kernel = SlungBeam(params.drive_time_constant_s, params.drive_max_acceleration,
+                                params.hook_mass_kg, params.payload_mass_kg,
+                                params.cable_length_m, params.centre_distance_m,
+                                params.inertia_kgm2)
 
     def initial_state(self) -> FloatArray:
         """At rest, hanging straight down."""
         return np.zeros(6)
-
-    def _matrices(self, x: FloatArray) -> tuple[FloatArray, float, float, float, float]:
-        p = self.p
-        m1, m2, l1, d = p.hook_mass_kg, p.payload_mass_kg, p.cable_length_m, p.centre_distance_m
-        c = math.cos(x[2] - x[3])
-        mass = np.array([[(m1 + m2) * l1 * l1, m2 * l1 * d * c],
-                         [m2 * l1 * d * c, m2 * d * d + p.inertia_kgm2]])
-        return mass, m1, m2, l1, d
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Trolley drive and Lagrange's equations (module docstring)."""
-        a = self.drive.acceleration(float(command[0]), x[1])
-        mass, m1, m2, l1, d = self._matrices(x)
-        th1, th2, w1, w2 = x[2], x[3], x[4], x[5]
-        s = math.sin(th1 - th2)
-        f = np.array([
-            -m2 * l1 * d * s * w2 * w2 - (m1 + m2) * G * l1 * math.sin(th1)
-            - (m1 + m2) * l1 * a * math.cos(th1),
-            m2 * l1 * d * s * w1 * w1 - m2 * G * d * math.sin(th2) - m2 * d * a * math.cos(th2)])
-        acc = np.linalg.solve(mass, f)
-        return np.array([x[1], a, w1, w2, acc[0], acc[1]])
 
     def _centre(self, x: FloatArray) -> tuple[float, float, float, float]:
         """Beam centre relative to the trolley, (hx, hz down) and their rates [m, m/s]."""
@@ -111,10 +94,11 @@ class DistributedPayloadCrane:
 
     def energy(self, x: FloatArray) -> float:
         """Kinetic plus potential energy with the trolley at rest [J]."""
-        mass, m1, m2, l1, d = self._matrices(x)
+        p = self.p
+        m1, m2, l1, d = p.hook_mass_kg, p.payload_mass_kg, p.cable_length_m, p.centre_distance_m
         w = x[4:6]
         pot = -(m1 + m2) * G * l1 * math.cos(x[2]) - m2 * G * d * math.cos(x[3])
-        return float(0.5 * w @ mass @ w + pot)
+        return float(0.5 * w @ beam_mass_matrix(x[2], x[3], self.kernel) @ w + pot)
 
     def cable_length(self, x: FloatArray) -> float | None:
         """The (fixed) cable length [m]."""

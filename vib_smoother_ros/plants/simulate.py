@@ -2,8 +2,8 @@
 
 The default step is 5 ms (``DEFAULT_STEP_S``), with classical RK4: against ``solve_ivp`` (DOP853,
 rtol 1e-11) over 60 s of motion on the bridge crane the swing-angle error stays below 1e-4 rad
-(``test/plants/test_physics.py`` checks it).  A plant with compiled equations (a ``kernel``
-attribute, :mod:`.kernels`) steps in machine code, the others through their Python ``rhs``.
+(``test/plants/test_physics.py`` checks it).  The plants' equations are compiled
+(:mod:`.kernels`), so a step runs in machine code.
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vib_smoother_ros.plants.base import rk4_step
 from vib_smoother_ros.plants.kernels import advance
 
 if TYPE_CHECKING:
@@ -35,7 +34,7 @@ class Trace:
 
 def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, *,
          max_step_s: float | None = None) -> FloatArray:
-    """Advance the plant by ``dt`` [s] holding ``command``, in RK4 substeps.
+    """Advance the plant by ``dt`` [s] holding ``command``, in RK4 substeps (:func:`.kernels.advance`).
 
     Substeps are at most ``max_step_s``, else ``plant.max_step_s`` when the plant sets it (stiff
     flexible links), else ``DEFAULT_STEP_S``.
@@ -43,13 +42,8 @@ def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, 
     h_max = max_step_s or getattr(plant, 'max_step_s', DEFAULT_STEP_S)
     n = max(1, int(np.ceil(dt / h_max - 1e-9)))
     h = dt / n
-    kernel = getattr(plant, 'kernel', None)
-    if kernel is not None:
-        return advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
-                       kernel, h, n)
-    for k in range(n):
-        x = rk4_step(lambda tt, xx: plant.rhs(tt, xx, command), t + k * h, x, h)
-    return x
+    return advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
+                   plant.kernel, h, n)
 
 
 def simulate(plant: Plant, commands: FloatArray, rate_hz: float,

@@ -37,7 +37,12 @@ from typing import TYPE_CHECKING, Any, Final
 import numpy as np
 
 from vib_smoother_ros.params import ParamError, param
-from vib_smoother_ros.plants.base import DriveParams, Joints
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints
+from vib_smoother_ros.plants.kernels import (
+    HungSlosh,
+    LinkSlosh,
+    TankModes,
+)
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -143,14 +148,13 @@ class SloshingTankParams(LiquidParams):
             raise ParamError('slosh_model duffing is derived for rectangular tanks only')
 
 
-class SloshingTank:
+class SloshingTank(Compiled):
     """A tank on trolley (``linear.x``) and bridge (``linear.y``) drives (module docstring)."""
 
     name = 'sloshing_tank'
 
     def __init__(self, params: SloshingTankParams) -> None:
         self.p = p = params
-        self.drive = p.drive
         n = p.slosh_modes
         width = p.tank_length_m if p.tank_shape == 'cylindrical' else p.tank_width_m
         self.modes = (*p.modes(n), *p.modes(n, width))  # x family, then y family
@@ -161,6 +165,9 @@ class SloshingTank:
         self.state_labels = ('trolley', 'bridge', 'trolley_v', 'bridge_v', *(
             f'{c}_{ax}{k}' for ax in 'xy' for k in range(1, n + 1) for c in ('q', 'q_rate')))
         self.max_step_s = min(0.005, 2 * math.pi / max(m.omega for m in self.modes) / 100)
+        self.kernel = TankModes(p.drive_time_constant_s, p.drive_max_acceleration, p.planar, n,
+                                p.slosh_damping_ratio, np.array([m.omega for m in self.modes]),
+                                np.array([m.gamma for m in self.modes]), *self.eps)
 
     @staticmethod
     def _epsilon(mode: SloshMode, depth_m: float) -> float:
@@ -170,23 +177,6 @@ class SloshingTank:
     def initial_state(self) -> FloatArray:
         """At rest, the surface flat."""
         return np.zeros(4 + 4 * self.n)
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Drives, then every mode's equation (module docstring)."""
-        ax = self.drive.acceleration(float(command[0]), x[2])
-        ay = 0.0 if self.p.planar else self.drive.acceleration(float(command[1]), x[3])
-        out = np.empty_like(x)
-        out[:4] = (x[2], x[3], ax, ay)
-        zeta = self.p.slosh_damping_ratio
-        for j, m in enumerate(self.modes):
-            i = 4 + 2 * j
-            q, v = x[i], x[i + 1]
-            acc = -2.0 * zeta * m.omega * v - m.omega**2 * q - m.gamma * (
-                ax if j < self.n else ay)
-            if j % self.n == 0:
-                acc -= self.eps[j // self.n] * q**3
-            out[i], out[i + 1] = v, acc
-        return out
 
     def wall_elevations(self, x: FloatArray) -> tuple[float, float]:
         """Free-surface elevation at the +x and at the +y wall [m]."""
@@ -259,12 +249,6 @@ class _SloshPendulum:
         self.l_s = G / self.mode.omega**2
 
 
-def _solve2(a11: float, a12: float, a22: float, r1: float, r2: float) -> tuple[float, float]:
-    """The symmetric 2 x 2 system [[a11, a12], [a12, a22]] x = r, by Cramer's rule."""
-    det = a11 * a22 - a12 * a12
-    return (r1 * a22 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
-
-
 class HungContainer(_SloshPendulum):
     """The constants of a container on a cable with its slosh pendulum (the symbols of
     :class:`PendulumSloshing`): :math:`m_0, l_h, M_1, c, S, c_d`."""
@@ -296,7 +280,7 @@ class HungContainer(_SloshPendulum):
         return float(amp * math.sin(ph - th)), float(amp * math.cos(ph - th) * (phd - thd))
 
 
-class PendulumSloshing(HungContainer):
+class PendulumSloshing(Compiled, HungContainer):
     r"""Crane-hung container: the cable pendulum and the first slosh mode (module docstring).
 
     With :math:`m_0` the container and non-sloshing liquid at distance :math:`l`, the slosh
@@ -320,31 +304,17 @@ class PendulumSloshing(HungContainer):
 
     def __init__(self, params: PendulumSloshingParams) -> None:
         super().__init__(params)
-        self.drive = params.drive
+        self.kernel = HungSlosh(params.drive_time_constant_s, params.drive_max_acceleration,
+                                self.m1, self.c, self.s, self.m_s * self.l_s, self.l_s, self.c_d)
 
     def linear_frequencies(self) -> tuple[float, float]:
         """Both modes [rad/s] from det(K - w^2 M) = 0 of the linearised equations."""
         return two_dof_frequencies(self.m1, self.c, self.m_s * self.l_s**2, self.s * G,
-                        self.m_s * self.l_s * G)
+                                   self.m_s * self.l_s * G)
 
     def initial_state(self) -> FloatArray:
         """At rest, hanging, the surface flat."""
         return np.zeros(6)
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Trolley drive, then the Lagrange equations (class docstring)."""
-        a = self.drive.acceleration(float(command[0]), x[1])
-        th, thd, ph, phd = x[2], x[3], x[4], x[5]
-        d = th - ph
-        cos_d, sin_d = math.cos(d), math.sin(d)
-        psid = phd - thd
-        ms_ls = self.m_s * self.l_s
-        r1 = (-self.c * sin_d * phd * phd - self.s * (a * math.cos(th) + G * math.sin(th))
-              + self.c_d * psid)
-        r2 = (self.c * sin_d * thd * thd - ms_ls * (a * math.cos(ph) + G * math.sin(ph))
-              - self.c_d * psid)
-        thdd, phdd = _solve2(self.m1, self.c * cos_d, ms_ls * self.l_s, r1, r2)
-        return np.array([x[1], a, thd, thdd, phd, phdd])
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the cable's angle from the vertical [rad]."""
@@ -400,7 +370,7 @@ class LinkSloshingParams(LiquidParams):
             raise ParamError('link_sloshing models a rectangular container')
 
 
-class LinkSloshing(_SloshPendulum):
+class LinkSloshing(Compiled, _SloshPendulum):
     r"""A flexible link carrying a sloshing container at its tip (module docstring).
 
     Tip deflection :math:`w` (modal mass :math:`m_b` of link, container and non-sloshing
@@ -424,7 +394,6 @@ class LinkSloshing(_SloshPendulum):
 
     def __init__(self, params: LinkSloshingParams) -> None:
         super().__init__(params)
-        self.drive = params.drive
         p, mode = params, self.mode
         self.m_b = p.link_modal_mass_kg + p.container_mass_kg + p.liquid_mass_kg - self.m_s
         w_frozen = 2 * math.pi * p.link_frequency_hz
@@ -434,6 +403,9 @@ class LinkSloshing(_SloshPendulum):
         self.f_w = self.m_b * p.participation_m + self.m_s * p.tip_radius_m
         self.f_phi = self.m_s * self.l_s * p.tip_radius_m
         self.max_step_s = min(0.005, 2 * math.pi / max(self.linear_frequencies()) / 200)
+        self.kernel = LinkSlosh(p.drive_time_constant_s, p.drive_max_acceleration, self.m_b,
+                                self.k_b, self.c_b, self.m_s, self.l_s, self.c_s, self.f_w,
+                                self.f_phi)
 
     def linear_frequencies(self) -> tuple[float, float]:
         """Both modes [rad/s] (class docstring, the quartic)."""
@@ -445,17 +417,6 @@ class LinkSloshing(_SloshPendulum):
     def initial_state(self) -> FloatArray:
         """At rest, undeflected, the surface flat."""
         return np.zeros(6)
-
-    def rhs(self, t_s: float, x: FloatArray, command: FloatArray) -> FloatArray:
-        """Joint drive, then the Lagrange equations (class docstring)."""
-        alpha = self.drive.acceleration(float(command[5]), x[1])
-        w, wd, ph, phd = x[2], x[3], x[4], x[5]
-        c, s = math.cos(ph), math.sin(ph)
-        ms_ls = self.m_s * self.l_s
-        r1 = -self.k_b * w - self.c_b * wd + ms_ls * s * phd * phd - self.f_w * alpha
-        r2 = -ms_ls * G * s - self.c_s * phd - self.f_phi * c * alpha
-        wdd, phdd = _solve2(self.m_b + self.m_s, ms_ls * c, ms_ls * self.l_s, r1, r2)
-        return np.array([x[1], alpha, wd, wdd, phd, phdd])
 
     def swing(self, x: FloatArray) -> float:
         """The swing measure: the tip deflection's magnitude [m]."""
