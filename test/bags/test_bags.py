@@ -11,6 +11,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from test.inprocess import cli
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, iter_messages, open_writer
 from vib_smoother_ros.bags.replay import replay
@@ -32,11 +33,6 @@ def read_messages(path, topics=None):
 def config_of(bag):
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
     return meta['rosbag2_bagfile_information']['custom_data']['vib_smoother.config']
-
-
-def cli(*args):
-    return subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', *args],
-                          capture_output=True, text=True, timeout=300)
 
 
 def test_fixtures_are_the_generators_output(tmp_path):

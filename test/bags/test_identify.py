@@ -3,13 +3,12 @@ swing-sensor noise, 1 cm length noise, light wind), the written tuning, and bad 
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import yaml
 
+from test.inprocess import cli
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.commissioning import START_NS as T0
 from vib_smoother_ros.bags.commissioning import commissioning_bag
@@ -110,9 +109,7 @@ def test_the_json_the_yaml_and_the_plot(case, tmp_path):
     loader reads and that reproduces the identified frequency; --plot writes a PNG."""
     *_, axis, bag = case
     out, png = tmp_path / 'tuned.yaml', tmp_path / 'fit.png'
-    p = subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'identify', str(bag),
-                        '--axis', axis, '--json', '--output', str(out), '--plot', str(png)],
-                       capture_output=True, text=True, timeout=300)
+    p = cli('identify', bag, '--axis', axis, '--json', '--output', out, '--plot', png)
     assert p.returncode == 0, p.stderr
     got = json.loads(p.stdout)
     for key in ('frequency_hz', 'damping_ratio', 'rigging_offset_m', 'tuning', 'segments'):
@@ -166,12 +163,10 @@ def test_unsuitable_bags_are_one_line_errors(tmp_path):
     for bag, words in expected.items():
         with pytest.raises(IdentifyError, match=words):
             identify([bag])
-        p = subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'identify',
-                            str(bag)], capture_output=True, text=True, timeout=60)
+        p = cli('identify', bag)
         assert p.returncode == 2
         assert p.stderr.count('\n') == 1, p.stderr
         assert words in p.stderr
-    p = subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'identify',
-                        str(tmp_path / 'missing')], capture_output=True, text=True, timeout=60)
+    p = cli('identify', tmp_path / 'missing')
     assert p.returncode == 2
     assert p.stderr.count('\n') == 1, p.stderr
