@@ -192,7 +192,13 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
         if out.exists():  # only a complete output replaces the old one
             old = stage / '.old'
             out.rename(old)
-        built.rename(out)
+            try:
+                built.rename(out)
+            except BaseException:
+                old.rename(out)  # the new output cannot take its place: the old one stays
+                raise
+        else:
+            built.rename(out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from vib_smoother_ros.params import check, param
 from vib_smoother_ros.plants import kernels
-from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S, drive_acceleration
+from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -57,7 +57,8 @@ def angle_and_rate(r: FloatArray, rd: FloatArray, k: int) -> tuple[float, float]
 
 @dataclass(frozen=True, slots=True)
 class DriveParams:
-    """Parameters of the velocity drives a plant's axes move through (mixed into each plant's)."""
+    """Parameters of the velocity drives a plant's axes move through (mixed into each plant's;
+    the drive law is :func:`~.kernels.drive_acceleration`)."""
 
     drive_time_constant_s: float = param(0.05, 'velocity-loop time constant of the drives [s]',
                                          lo=1e-4, hi=10.0)
@@ -66,33 +67,6 @@ class DriveParams:
 
     def __post_init__(self) -> None:
         check(self)
-
-    @property
-    def drive(self) -> VelocityDrive:
-        """The drive these parameters describe."""
-        return VelocityDrive(self.drive_time_constant_s, self.drive_max_acceleration)
-
-
-@dataclass(frozen=True, slots=True)
-class VelocityDrive:
-    r"""A drive that tracks a velocity command: first-order lag with an acceleration limit.
-
-    :math:`\dot v = \mathrm{clip}((v_{cmd} - v)/\tau, -a_{max}, a_{max})`.
-
-    Parameters
-    ----------
-    time_constant_s : float
-        Velocity-loop time constant :math:`\tau` [s], > 0.
-    max_acceleration : float
-        Acceleration limit of the drive [m/s^2 or rad/s^2], > 0.
-    """
-
-    time_constant_s: float = 0.05
-    max_acceleration: float = 5.0
-
-    def acceleration(self, command: float, velocity: float) -> float:
-        """Drive acceleration [unit/s^2] for a velocity command and the present velocity."""
-        return drive_acceleration(command, velocity, self.time_constant_s, self.max_acceleration)
 
 
 class Plant(Protocol):
