@@ -42,17 +42,6 @@ CASES = {
     'link_sloshing': ({}, None, 'angular.z', 0.2, 5e-6, 200.0),  # [m]
 }
 
-# Where identify falls short today (strict: the test fails once the limit is gone).
-LIMITS = {
-    'dual_crane': 'the rating model under-predicts one move\'s residual after a hoist (0.026 vs '
-                  '0.043 rad); frequency and damping are within their bounds',
-    'helicopter_slung_load': 'the slow velocity-loop mode (0.33 1/s) is in the free swing and '
-                             'not in the fit model: frequency 0.7-1 % low',
-    'quadrotor_slung_container': 'damping 0.045 against 0.039 (the vehicle loop\'s coupling); '
-                                 'frequency within 0.2 %',
-}
-
-
 @pytest.fixture(scope='module', params=sorted(CASES))
 def case(request, tmp_path_factory):
     name = request.param
@@ -74,13 +63,11 @@ def truth(name, params, length):
     return modes(make_plant(name, {**params, **extra})).oscillatory
 
 
-def test_identify_accuracy_on_every_plant(case, request):
+def test_identify_accuracy_on_every_plant(case):
     """Frequency within 0.5 %, damping within 0.005, rigging offset within 5 cm, second mode
     (double pendulum) within 0.5 %, from four moves at two cable lengths (one for plants
     whose cable is fixed, none for the link)."""
     name, params, lengths, axis, bag = case
-    if name in LIMITS:
-        request.applymarker(pytest.mark.xfail(reason=LIMITS[name], strict=True))
     ident = identify([bag], axis=axis)
     median = None if lengths is None else float(np.median(lengths))
     (f1, z1), *rest = truth(name, params, median)

@@ -59,6 +59,7 @@ DEFAULT_JOINTS: Final = {'linear.x': ('swing_x', 'wall_elevation_x'),
                          'linear.y': ('swing_y', 'wall_elevation_y'),
                          'angular.z': ('swing_tangential', 'tip_deflection', 'swing_x')}
 INPUT_LAGS_S: Final = (0.0, 0.1, 0.3, 1.0, 3.0)  # candidate lags of the drive or vehicle [s]
+HOIST_STILL_MPS: Final = 0.02  # a cable rate below this is noise: no pumping in the rating model
 IMU_COMPONENT: Final = {'linear.x': 1, 'linear.y': 0, 'angular.z': 2}
 
 
@@ -388,29 +389,46 @@ def _double_pendulum(segments: list[Segment], with_second: list[Segment], zeta: 
 
 
 def model_swing(t: FloatArray, velocity: FloatArray, frequency_hz: FloatArray,
-                damping_ratio: float, gain: FloatArray) -> FloatArray:
+                damping_ratio: float, gain: FloatArray, pumping: FloatArray | None = None
+                ) -> FloatArray:
     r"""Swing of the identified linear mode driven by a held velocity, its frequency following
-    the cable: :math:`\ddot\theta + 2\zeta\omega\dot\theta + \omega^2\theta = -k\dot v`.
+    the cable: :math:`\ddot\theta + (2\zeta\omega + p)\dot\theta + \omega^2\theta = -k\dot v`.
     Each velocity step :math:`\Delta v` kicks :math:`\dot\theta` by :math:`-k\Delta v`;
     between samples the state evolves exactly (matrix exponential at that sample's frequency).
-    For a pendulum :math:`k = \omega^2/g = 1/\ell`."""
+    For a pendulum :math:`k = \omega^2/g = 1/\ell`, and a hoist pumps the swing with
+    :math:`p = 2\dot\ell/\ell` (from :math:`\tfrac{d}{dt}(\ell^2\dot\theta) = -g\ell\theta
+    - \ell a`, docs/theory.md 6.1): hauling in grows the angle as :math:`\ell^{-3/4}`."""
     out = np.empty(t.size)
-    cache: dict[tuple[float, float], tuple[float, float, float, float]] = {}
+    cache: dict[tuple[float, float, float], tuple[float, float, float, float]] = {}
     dt = np.diff(t, append=t[-1]).tolist()
     v, f, k = velocity.tolist(), frequency_hz.tolist(), gain.tolist()
+    pump = [0.0] * t.size if pumping is None else pumping.tolist()
     th = om = prev = 0.0
     for i in range(t.size):
         om -= k[i] * (v[i] - prev)
         prev = v[i]
         out[i] = th
-        key = (round(f[i], 5), dt[i])
+        key = (round(f[i], 5), dt[i], round(pump[i], 4))
         m = cache.get(key)
         if m is None:
             w = 2 * math.pi * key[0]
-            e = expm(np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w]]) * key[1])
+            e = expm(np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w - key[2]]])
+                     * key[1])
             m = cache[key] = (float(e[0, 0]), float(e[0, 1]), float(e[1, 0]), float(e[1, 1]))
         th, om = m[0] * th + m[1] * om, m[2] * th + m[3] * om
     return out
+
+
+def hoist_rate(t: FloatArray, length: FloatArray) -> FloatArray:
+    """The cable's rate [m/s] on a uniform grid: the difference of 1 s means, 1 s apart (1 cm of
+    length noise leaves about 2 mm/s), zero below ``HOIST_STILL_MPS``."""
+    dt = float(np.median(np.diff(t)))
+    h = max(1, round(0.5 / dt))
+    mean = np.convolve(np.pad(length, h, mode='edge'), np.full(2 * h + 1, 1.0 / (2 * h + 1)),
+                       mode='valid')
+    padded = np.pad(mean, h, mode='edge')
+    rate = (padded[2 * h:] - padded[:-2 * h]) / (2 * h * dt)
+    return np.where(np.abs(rate) < HOIST_STILL_MPS, 0.0, rate)
 
 
 def _lagged(t: FloatArray, v: FloatArray, tau: float) -> FloatArray:
@@ -429,7 +447,9 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
     configured shaper made of the operator's.  The model's frequency follows the recorded cable
     length through the identified law; its input is the command through the first-order lag of
     ``INPUT_LAGS_S`` that fits best (a drive, a vehicle's velocity loop); its gain is a
-    pendulum's :math:`\omega^2/g` times one factor fitted over the whole record.  Not rated
+    pendulum's :math:`\omega^2/g` times one factor fitted over the whole record.  Measurement
+    and model pass the same zero-phase mean over a tenth of the shortest period before their
+    residuals are taken, which keeps the sensor's noise out of the measured one.  Not rated
     from an IMU (a rate, not the angle the residuals are in)."""
     if not sig.operator or sig.angle == 'rate':
         return []
@@ -438,21 +458,29 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
     ts, sw = np.asarray(sig.t_swing), np.asarray(sig.swing)
     grid = np.arange(tc[0], min(tc[-1], ts[-1]), float(np.median(np.diff(tc))))
     v = vc[np.searchsorted(tc, grid, side='right') - 1]  # the held command on a uniform grid
+    pumping = None
     if sig.length:
         ell = np.interp(grid, sig.t_length, sig.length)
         f = np.array([ident.frequency_at(float(x)) for x in ell])
     else:
         f = np.full(grid.size, ident.frequency_hz)
+    gain = (2 * math.pi * f) ** 2 / G  # a pendulum's: 1 / its (equivalent) length
+    if sig.length and ident.tuning in ('pendulum', 'double_pendulum'):
+        pumping = 2.0 * hoist_rate(grid, ell) * gain
     meas = np.interp(grid, ts, sw)
     best = (math.inf, np.zeros(grid.size))
     for tau in INPUT_LAGS_S:  # the input lag that explains the record best (drive, vehicle)
-        unit = model_swing(grid, _lagged(grid, v, tau), f, ident.damping_ratio,
-                           (2 * math.pi * f) ** 2 / G)
+        unit = model_swing(grid, _lagged(grid, v, tau), f, ident.damping_ratio, gain, pumping)
         c = float(unit @ meas / (unit @ unit)) if unit @ unit > 0 else 0.0
         rss = float(((c * unit - meas) ** 2).sum())
         if rss < best[0]:
             best = (rss, c * unit)
-    model = best[1]
+    # both through the same short zero-phase mean, so that the sensor's noise does not add its
+    # peaks to the measured residual (a tenth of the shortest period: the swing keeps 98 %)
+    width = 2 * max(0, round(1.0 / (20.0 * float(f.max()) * float(np.median(np.diff(grid)))))) + 1
+    box = np.full(width, 1.0 / width)
+    model = np.convolve(best[1], box, mode='same')
+    meas = np.convolve(meas, box, mode='same')
     to = np.asarray(sig.t_operator)
     op = np.asarray(sig.operator)[:, axis]
     rows = []

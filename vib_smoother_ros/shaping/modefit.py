@@ -1,9 +1,13 @@
 r"""Damped modes fitted to sampled signals: identify's segments and the live tracker's window.
 
-A free oscillation plus a constant, :math:`y = c + \sum_i e^{-\sigma_i t}(a_i\cos\omega_i t +
-b_i\sin\omega_i t)`, is fitted by variable projection: the linear coefficients are solved by
-least squares inside the nonlinear search over :math:`(\sigma_i, \omega_i)`, which starts from
-the largest spectral peak (Hann window, zero padding, parabolic refinement).  The covariance of
+A free oscillation plus a constant and, when present, a slow aperiodic decay, :math:`y = c +
+d\,e^{-\lambda t} + \sum_i e^{-\sigma_i t}(a_i\cos\omega_i t + b_i\sin\omega_i t)`, is fitted by
+variable projection: the linear coefficients are solved by least squares inside the nonlinear
+search over :math:`(\sigma_i, \omega_i, \lambda)`, which starts from the largest spectral peak
+(Hann window, zero padding, parabolic refinement).  The decay is a vehicle's velocity loop
+settling after a stop (a real pole of the closed loop, docs/theory.md 7): left out of the model,
+it bends the sinusoid's fit (a helicopter's frequency came out 1 % low, a quadrotor's damping
+0.006 high).  The covariance of
 the final fit (Jacobian over every parameter, residual variance) gives each estimate's standard
 deviation; a mode counts only when its amplitude is ``min_snr`` standard errors or more
 (docs/theory.md 7).  :math:`\omega_n = \sqrt{\omega^2 + \sigma^2}`, :math:`\zeta =
@@ -26,55 +30,70 @@ if TYPE_CHECKING:
 MIN_PERIODS: Final = 2.5  # a fit needs this many periods of the mode it found
 MIN_SNR: Final = 20.0  # amplitude over its standard error for the first mode to count
 MIN_SNR_SECOND: Final = 6.0  # the same for a second mode (white noise: never, by far)
+DECAY_GUESS: Final = 0.3  # first guess of an aperiodic decay rate, times the mode's omega_d
 POINTS_PER_PERIOD: Final = 40  # a segment is fitted on block means, this many a first period
 
 
-def basis(t: FloatArray, modes: Sequence[tuple[float, float]]) -> FloatArray:
+def basis(t: FloatArray, modes: Sequence[tuple[float, float]], decays: Sequence[float] = ()
+          ) -> FloatArray:
+    """Columns: the constant, cos and sin of each mode (sigma, omega_d), each decay's
+    exponential."""
     cols = [np.ones_like(t)]
     for sigma, wd in modes:
         e = np.exp(-sigma * t)
         cols += [e * np.cos(wd * t), e * np.sin(wd * t)]
+    cols += [np.exp(-lam * t) for lam in decays]
     return np.column_stack(cols)
 
 
-def fit_modes(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]]
-         ) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-    """Variable-projection fit of damped modes: (sigma, omega_d) per mode, their standard
-    deviations, the linear coefficients, and the residual rms."""
-    p0 = np.ravel(guess)
+def fit_modes(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]],
+              decays: Sequence[float] = ()
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, float]:
+    """Variable-projection fit of damped modes and aperiodic decays [1/s].
+
+    Returns (sigma, omega_d) per mode then the decays, their standard deviations, the linear
+    coefficients in :func:`basis` order, theirs, and the residual rms.
+    """
+    n = 2 * len(guess)
+    p0 = np.r_[np.ravel(guess), decays]
+
+    def split(p: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return p[:n].reshape(-1, 2), p[n:]
 
     def resid(p: FloatArray) -> FloatArray:
-        b = basis(t, p.reshape(-1, 2))
+        b = basis(t, *split(p))
         coef, *_ = np.linalg.lstsq(b, y, rcond=None)
         return b @ coef - y
 
-    wd0 = p0[1::2]
-    lo = np.ravel([(-0.05 * w, 0.5 * w) for w in wd0])
-    hi = np.ravel([(0.5 * w, 1.5 * w) for w in wd0])
+    wd0 = p0[1:n:2]
+    span = max(float(t[-1] - t[0]), 1e-9)
+    lo = np.r_[np.ravel([(-0.05 * w, 0.5 * w) for w in wd0]), [0.5 / span] * len(decays)]
+    hi = np.r_[np.ravel([(0.5 * w, 1.5 * w) for w in wd0]), [2.0 * wd0[0]] * len(decays)]
     sol = least_squares(resid, np.clip(p0, lo + 1e-12, hi - 1e-12), bounds=(lo, hi),
                         x_scale=np.abs(p0) + 1e-3, xtol=1e-10, ftol=1e-10)
     p = sol.x
-    b = basis(t, p.reshape(-1, 2))
+    modes, lams = split(p)
+    b = basis(t, modes, lams)
     coef, *_ = np.linalg.lstsq(b, y, rcond=None)
     r = b @ coef - y
     dof = max(t.size - p.size - coef.size, 1)
     s2 = float(r @ r) / dof
     # full Jacobian over nonlinear and linear parameters, for the covariance
     cols = [b]
-    for k, (sigma, wd) in enumerate(p.reshape(-1, 2)):
+    for k, (sigma, wd) in enumerate(modes):
         e = np.exp(-sigma * t)
         a, c = coef[1 + 2 * k], coef[2 + 2 * k]
         osc = a * np.cos(wd * t) + c * np.sin(wd * t)
         dosc = -a * np.sin(wd * t) + c * np.cos(wd * t)
         cols += [(-t * e * osc)[:, None], (t * e * dosc)[:, None]]
+    cols += [(-t * coef[1 + n + k] * np.exp(-lam * t))[:, None] for k, lam in enumerate(lams)]
     jac = np.hstack(cols)
     try:
         cov = np.linalg.inv(jac.T @ jac) * s2
         sd_all = np.sqrt(np.abs(np.diag(cov)))
     except np.linalg.LinAlgError:
         sd_all = np.full(jac.shape[1], np.inf)
-    sd = sd_all[b.shape[1]:]
-    return p, sd, np.r_[coef, sd_all[1:b.shape[1]]], math.sqrt(s2)
+    return p, sd_all[b.shape[1]:], coef, sd_all[:b.shape[1]], math.sqrt(s2)
 
 
 def peak_hz(t: FloatArray, y: FloatArray, f_min: float, f_max: float) -> float | None:
@@ -118,24 +137,31 @@ def fit_free_swing(t: FloatArray, y: FloatArray) -> dict[str, float] | None:
     t, y = block_means(t, y, max(1, int(fs / (f1 * POINTS_PER_PERIOD))))
     fs = 1.0 / float(np.median(np.diff(t)))
     w = 2 * math.pi * f1
-    p, sd, coef, rms = fit_modes(t, y, [(0.01 * w, w)])
+    p, sd, coef, coef_sd, rms = fit_modes(t, y, [(0.01 * w, w)])
+    decays: list[float] = []
+    pd, sdd, coefd, coefd_sd, rmsd = fit_modes(t, y, [tuple(p)], [DECAY_GUESS * p[1]])
+    if abs(coefd[3]) >= MIN_SNR_SECOND * coefd_sd[3] and pd[2] < 1.99 * pd[1]:
+        p, sd, coef, coef_sd, rms = pd[:2], sdd[:2], coefd, coefd_sd, rmsd
+        decays = [float(pd[2])]
     sigma, wd = p
     amp = math.hypot(coef[1], coef[2])
-    amp_sd = math.hypot(coef[3], coef[4]) / math.sqrt(2)
+    amp_sd = math.hypot(coef_sd[1], coef_sd[2]) / math.sqrt(2)
     if duration * wd / (2 * math.pi) < MIN_PERIODS or amp < MIN_SNR * amp_sd:
         return None
     out = _mode(sigma, wd, sd, amp)
     out['mid_amplitude'] = amp * math.exp(-sigma * duration / 2)
-    resid = y - basis(t, [(sigma, wd)]) @ coef[:3]
+    if decays:
+        out['decay_per_s'] = decays[0]
+    resid = y - basis(t, [(sigma, wd)], decays) @ coef
     f2 = peak_hz(t, resid, 1.3 * wd / (2 * math.pi), fs / 4)
     if f2 is not None:
         w2 = 2 * math.pi * f2
-        p2, sd2, coef2, _ = fit_modes(t, y, [(sigma, wd), (0.01 * w2, w2)])
+        p2, sd2, coef2, coef2_sd, _ = fit_modes(t, y, [(sigma, wd), (0.01 * w2, w2)], decays)
         amp2 = math.hypot(coef2[3], coef2[4])
-        amp2_sd = math.hypot(coef2[7], coef2[8]) / math.sqrt(2)
+        amp2_sd = math.hypot(coef2_sd[3], coef2_sd[4]) / math.sqrt(2)
         if amp2 >= MIN_SNR_SECOND * amp2_sd and p2[3] > 1.2 * p2[1]:
             out.update(_mode(p2[0], p2[1], sd2[:2], amp))
-            second = _mode(p2[2], p2[3], sd2[2:], amp2)
+            second = _mode(p2[2], p2[3], sd2[2:4], amp2)
             out['second_frequency_hz'] = second['frequency_hz']
             out['second_damping_ratio'] = second['damping_ratio']
     out['rms'] = rms
@@ -150,7 +176,7 @@ def fitted(t: FloatArray, y: FloatArray, fit: dict[str, float]) -> FloatArray:
         if f is not None and z is not None:
             wn = 2 * math.pi * f
             modes.append((z * wn, wn * math.sqrt(max(1.0 - z * z, 0.0))))
-    b = basis(t, modes)
+    b = basis(t, modes, [fit['decay_per_s']] if 'decay_per_s' in fit else [])
     coef, *_ = np.linalg.lstsq(b, y, rcond=None)
     return b @ coef
 
