@@ -167,6 +167,42 @@ def _commands(n=200, speed=0.5, topic='/cmd_vel'):
              codec.twist([speed if 10 <= k < 100 else 0.0, 0, 0, 0, 0, 0])) for k in range(n)]
 
 
+def test_the_chunk_reader_gives_what_rosbags_gives(monkeypatch, tmp_path):
+    """The fast path (bags/io.py reads the chunks itself) yields every fixture's messages, and
+    those of a recording logged out of order, exactly as rosbags' general reader does: topics,
+    types, log times, bytes and order."""
+    from vib_smoother_ros.bags import io
+    unordered = tmp_path / 'unordered'
+    with open_writer(unordered) as w:
+        for k, stamp in enumerate((3, 1, 2, 2, 0)):
+            w.write('/cable_length', codec.FLOAT64, stamp, codec.float64(float(k)))
+    for bag in [*FIXTURES, unordered]:
+        assert io._chunked(bag, {'/cmd_vel'}) is not None  # the fast path is the one taken
+        fast = read_messages(bag)
+        with monkeypatch.context() as m:
+            m.setattr(io, '_chunked', lambda *_: None)
+            assert fast == read_messages(bag), bag.name
+
+
+def test_a_chunk_damaged_part_way_is_one_line_when_reached(tmp_path):
+    """A record whose length runs past its chunk (the summary intact, so the bag opens) is a
+    BagError naming the bag when the reading gets there, after the chunks before it."""
+    s = scenarios()[0]
+    write_scenario(s, tmp_path)
+    bag = tmp_path / s.name
+    mcap = next(bag.glob('*.mcap'))
+    with mcap.open('rb') as fh:
+        first = make_reader(fh).get_summary().chunk_indexes[0].chunk_start_offset
+    raw = bytearray(mcap.read_bytes())
+    records = first + 9 + 28 + 4 + 8  # after the chunk's header: its first record's opcode
+    raw[records + 1:records + 9] = (2**40).to_bytes(8, 'little')
+    mcap.write_bytes(bytes(raw))
+    with pytest.raises(BagError, match='damaged bag') as err:
+        read_messages(bag)
+    assert str(bag) in str(err.value)
+    assert len(str(err.value).splitlines()) == 1
+
+
 def test_a_wild_stamp_is_refused_not_run(tmp_path):
     """A message stamped 0 among real stamps: one line naming the gap and --max-gap, at once."""
     bag = _bag(tmp_path / 'wild', [('/cmd_vel', codec.TWIST, 0, codec.twist([0] * 6)),

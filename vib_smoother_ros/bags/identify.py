@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
+from numba import njit
 from scipy.linalg import expm
 from scipy.signal import lfilter
 
@@ -398,23 +399,34 @@ def model_swing(t: FloatArray, velocity: FloatArray, frequency_hz: FloatArray,
     For a pendulum :math:`k = \omega^2/g = 1/\ell`, and a hoist pumps the swing with
     :math:`p = 2\dot\ell/\ell` (from :math:`\tfrac{d}{dt}(\ell^2\dot\theta) = -g\ell\theta
     - \ell a`, docs/theory.md 6.1): hauling in grows the angle as :math:`\ell^{-3/4}`."""
-    out = np.empty(t.size)
-    cache: dict[tuple[float, float, float], tuple[float, float, float, float]] = {}
-    dt = np.diff(t, append=t[-1]).tolist()
-    v, f, k = velocity.tolist(), frequency_hz.tolist(), gain.tolist()
-    pump = [0.0] * t.size if pumping is None else pumping.tolist()
-    th = om = prev = 0.0
-    for i in range(t.size):
-        om -= k[i] * (v[i] - prev)
-        prev = v[i]
+    dt = np.diff(t, append=t[-1])
+    pump = np.zeros(t.size) if pumping is None else pumping
+    # one transition matrix per distinct (frequency, step, pumping), to the precision they matter
+    keys = np.column_stack([np.round(frequency_hz, 5), np.round(dt, 9), np.round(pump, 4)])
+    codes = np.zeros(t.size, dtype=np.int64)  # one integer per distinct row: sorts fast
+    for column in keys.T:
+        levels, index = np.unique(column, return_inverse=True)
+        codes = codes * levels.size + index
+    _, first, which = np.unique(codes, return_index=True, return_inverse=True)
+    mats = np.empty((first.size, 4))
+    for j, (f, h, p) in enumerate(keys[first].tolist()):
+        w = 2 * math.pi * f
+        mats[j] = expm(np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w - p]]) * h).ravel()
+    each = mats[which]
+    kicks = -gain * np.diff(velocity, prepend=0.0)
+    return _propagate(np.ascontiguousarray(kicks, dtype=np.float64), each)
+
+
+@njit(cache=True)
+def _propagate(kicks: FloatArray, transitions: FloatArray) -> FloatArray:
+    """theta per sample: kick the rate, record the angle, step with that sample's transition
+    matrix (row-major, 4 per sample); compiled, as a 1-hour record has 10^5-10^6 samples."""
+    out = np.empty(kicks.size)
+    th = om = 0.0
+    for i in range(kicks.size):
+        om += kicks[i]
         out[i] = th
-        key = (round(f[i], 5), dt[i], round(pump[i], 4))
-        m = cache.get(key)
-        if m is None:
-            w = 2 * math.pi * key[0]
-            e = expm(np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w - key[2]]])
-                     * key[1])
-            m = cache[key] = (float(e[0, 0]), float(e[0, 1]), float(e[1, 0]), float(e[1, 1]))
+        m = transitions[i]
         th, om = m[0] * th + m[1] * om, m[2] * th + m[3] * om
     return out
 

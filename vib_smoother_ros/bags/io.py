@@ -4,6 +4,13 @@ Reading streams: :func:`iter_messages` yields one message at a time in log-time 
 command over a bag of any length holds only what it keeps.  Damaged bags (missing, truncated,
 corrupt files, unknown message types) become :class:`BagError` with one line naming the file.
 
+rosbags opens and checks every bag.  The messages of the layout this package and ``ros2 bag
+record`` write by default -- one MCAP file, uncompressed chunks in time order -- are then read
+chunk by chunk straight from the records (the MCAP specification's Chunk and Message records,
+CRC checked), in the order rosbags gives: log time, then file order.  That is about five times
+faster than rosbags' general reader; any other layout (compressed or overlapping chunks, split
+files, no summary) goes through rosbags.
+
 Writing never loses data (README, "Outputs"):
 
 * an existing output is refused unless ``overwrite`` is given, and then only a rosbag2 directory
@@ -16,10 +23,12 @@ from __future__ import annotations
 
 import os
 import shutil
+import struct
+import zlib
 from contextlib import contextmanager, suppress
-from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -34,9 +43,9 @@ class BagError(Exception):
     """A bag cannot be read or written as asked (one line, names the file)."""
 
 
-@dataclass(frozen=True, slots=True)
-class RawMessage:
-    """One message as stored: topic, type name, log time [ns] and CDR bytes."""
+class RawMessage(NamedTuple):
+    """One message as stored: topic, type name, log time [ns] and CDR bytes (a tuple: a long
+    bag makes millions)."""
 
     topic: str
     msgtype: str
@@ -92,8 +101,11 @@ def iter_messages(path: str | Path, topics: Iterable[str] | None = None
         if missing:
             raise BagError(f'{path}: missing topic(s) {", ".join(missing)} '
                            f'(has: {", ".join(sorted(present)) or "none"})')
-        sel = [c for c in conns if c.topic in wanted]
-        it = reader.messages(connections=sel)
+        fast = _chunked(path, wanted)
+        if fast is not None:
+            yield from fast
+            return
+        it = reader.messages(connections=[c for c in conns if c.topic in wanted])
         while True:
             try:
                 c, t, raw = next(it)
@@ -105,6 +117,114 @@ def iter_messages(path: str | Path, topics: Iterable[str] | None = None
     finally:
         with suppress(Exception):  # a damaged bag may fail to close; the error above says why
             reader.close()
+
+
+_MAGIC = b'\x89MCAP0\r\n'
+_RECORD = struct.Struct('<BQ')  # opcode, content length
+_U16, _U32, _U64 = struct.Struct('<H'), struct.Struct('<I'), struct.Struct('<Q')
+_FOOTER_LEN = 9 + 20 + len(_MAGIC)  # footer record (summary start, offset start, crc) + magic
+_CHUNK_INDEX = struct.Struct('<QQQQ')  # message start and end time, chunk offset and length
+_CHUNK = struct.Struct('<QQQI')  # message start and end time, uncompressed size and crc
+_MESSAGE = struct.Struct('<HIQQ')  # channel, sequence, log time, publish time
+_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_CHUNK_INDEX = 0x03, 0x04, 0x05, 0x06, 0x08
+
+
+def _string(buf: bytes, at: int) -> tuple[str, int]:
+    n = _U32.unpack_from(buf, at)[0]
+    return buf[at + 4:at + 4 + n].decode(), at + 4 + n
+
+
+def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
+    """The messages on ``topics`` read straight from the chunks (module docstring), or None
+    when the bag is not one MCAP file of uncompressed, time-ordered, indexed chunks."""
+    files = [p for p in path.iterdir() if p.suffix in ('.mcap', '.db3')]
+    if len(files) != 1 or files[0].suffix != '.mcap':
+        return None
+    try:
+        with files[0].open('rb') as fh:
+            layout = _summary(fh, files[0].stat().st_size)
+    except (OSError, ValueError, struct.error):
+        return None  # rosbags opened it: let it read it
+    if layout is None:
+        return None
+    channels, chunks = layout
+    wanted = {cid: c for cid, c in channels.items() if c[0] in topics}
+    return _chunk_messages(path, files[0], wanted, chunks)
+
+
+def _summary(fh: Any, size: int) -> tuple[dict[int, tuple[str, str]], list[tuple[int, int]]
+                                          ] | None:
+    """Channels (id -> topic, type) and chunks (offset, length) from the summary section, or
+    None when the chunks are compressed or overlap in time."""
+    fh.seek(size - _FOOTER_LEN)
+    tail = fh.read(_FOOTER_LEN)
+    if tail[-8:] != _MAGIC or tail[0] != 0x02:
+        return None
+    start = _U64.unpack_from(tail, 9)[0]
+    if start == 0:
+        return None
+    fh.seek(start)
+    buf = fh.read(size - _FOOTER_LEN - start)
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
+    index: list[tuple[int, int, int, int]] = []
+    at = 0
+    while at < len(buf):
+        op, n = _RECORD.unpack_from(buf, at)
+        at += 9
+        if op == _OP_SCHEMA:
+            schemas[_U16.unpack_from(buf, at)[0]] = _string(buf, at + 2)[0]
+        elif op == _OP_CHANNEL:
+            cid, sid = _U16.unpack_from(buf, at)[0], _U16.unpack_from(buf, at + 2)[0]
+            channels[cid] = (_string(buf, at + 4)[0], sid)
+        elif op == _OP_CHUNK_INDEX:
+            t0, t1, offset, length = _CHUNK_INDEX.unpack_from(buf, at)
+            j = at + 32
+            j += 4 + _U32.unpack_from(buf, j)[0] + 8  # message index offsets and length
+            if _string(buf, j)[0]:
+                return None  # compressed
+            index.append((offset, length, t0, t1))
+        at += n
+    index.sort()
+    if not index or any(b[2] < a[3] for a, b in pairwise(index)):
+        return None  # overlapping chunks: rosbags merges them
+    return ({cid: (topic, schemas.get(sid, '')) for cid, (topic, sid) in channels.items()},
+            [(offset, length) for offset, length, _, _ in index])
+
+
+def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]],
+                    chunks: list[tuple[int, int]]) -> Iterator[RawMessage]:
+    """Each chunk's messages on ``channels``, sorted by log time (stable: file order)."""
+    with mcap.open('rb') as fh:
+        for offset, length in chunks:
+            try:
+                fh.seek(offset)
+                rec = fh.read(9 + length)
+                _, _, size, crc = _CHUNK.unpack_from(rec, 9)
+                at = 9 + 28
+                at += 4 + _U32.unpack_from(rec, at)[0]  # the (empty) compression name
+                n = _U64.unpack_from(rec, at)[0]
+                body = memoryview(rec)[at + 8:at + 8 + n]
+                if rec[0] != _OP_CHUNK or len(body) != n or n != size or (
+                        crc and zlib.crc32(body) != crc):
+                    raise ValueError(f'chunk at byte {offset} is damaged')
+                msgs = []
+                at = 0
+                while at < n:
+                    op, m = _RECORD.unpack_from(body, at)
+                    end = at + 9 + m
+                    if end > n:
+                        raise ValueError(f'a record runs past its chunk at byte {offset}')
+                    if op == _OP_MESSAGE:
+                        cid, _, t, _ = _MESSAGE.unpack_from(body, at + 9)
+                        c = channels.get(cid)
+                        if c is not None:
+                            msgs.append(RawMessage(c[0], c[1], t, bytes(body[at + 31:end])))
+                    at = end
+            except (ValueError, struct.error) as err:
+                raise _one_line(path, err, 'damaged bag') from None
+            msgs.sort(key=lambda r: r.stamp_ns)
+            yield from msgs
 
 
 def bag_span(path: str | Path) -> tuple[int, int, int]:

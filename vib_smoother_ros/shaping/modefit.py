@@ -60,39 +60,53 @@ def fit_modes(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]]
     def split(p: FloatArray) -> tuple[FloatArray, FloatArray]:
         return p[:n].reshape(-1, 2), p[n:]
 
-    def resid(p: FloatArray) -> FloatArray:
+    def solve(p: FloatArray) -> tuple[FloatArray, FloatArray]:
         b = basis(t, *split(p))
         coef, *_ = np.linalg.lstsq(b, y, rcond=None)
+        return b, coef
+
+    def resid(p: FloatArray) -> FloatArray:
+        b, coef = solve(p)
         return b @ coef - y
+
+    def jac(p: FloatArray) -> FloatArray:
+        """Kaufman's variable-projection Jacobian: the model's derivatives with the linear
+        coefficients held, projected off the span of the basis."""
+        b, coef = solve(p)
+        d = derivatives(p, coef)
+        q, _ = np.linalg.qr(b)
+        return d - q @ (q.T @ d)
+
+    def derivatives(p: FloatArray, coef: FloatArray) -> FloatArray:
+        """d(model)/d(sigma, omega_d per mode, then each decay), the coefficients held."""
+        modes, lams = split(p)
+        cols = []
+        for k, (sigma, wd) in enumerate(modes):
+            e = np.exp(-sigma * t)
+            a, c = coef[1 + 2 * k], coef[2 + 2 * k]
+            cos, sin = np.cos(wd * t), np.sin(wd * t)
+            cols += [-t * e * (a * cos + c * sin), t * e * (c * cos - a * sin)]
+        cols += [-t * coef[1 + n + k] * np.exp(-lam * t) for k, lam in enumerate(lams)]
+        return np.column_stack(cols)
 
     wd0 = p0[1:n:2]
     span = max(float(t[-1] - t[0]), 1e-9)
     lo = np.r_[np.ravel([(-0.05 * w, 0.5 * w) for w in wd0]), [0.5 / span] * len(decays)]
     hi = np.r_[np.ravel([(0.5 * w, 1.5 * w) for w in wd0]), [2.0 * wd0[0]] * len(decays)]
-    sol = least_squares(resid, np.clip(p0, lo + 1e-12, hi - 1e-12), bounds=(lo, hi),
+    sol = least_squares(resid, np.clip(p0, lo + 1e-12, hi - 1e-12), jac=jac, bounds=(lo, hi),
                         x_scale=np.abs(p0) + 1e-3, xtol=1e-10, ftol=1e-10)
     p = sol.x
-    modes, lams = split(p)
-    b = basis(t, modes, lams)
-    coef, *_ = np.linalg.lstsq(b, y, rcond=None)
+    b, coef = solve(p)
     r = b @ coef - y
     dof = max(t.size - p.size - coef.size, 1)
     s2 = float(r @ r) / dof
-    # full Jacobian over nonlinear and linear parameters, for the covariance
-    cols = [b]
-    for k, (sigma, wd) in enumerate(modes):
-        e = np.exp(-sigma * t)
-        a, c = coef[1 + 2 * k], coef[2 + 2 * k]
-        osc = a * np.cos(wd * t) + c * np.sin(wd * t)
-        dosc = -a * np.sin(wd * t) + c * np.cos(wd * t)
-        cols += [(-t * e * osc)[:, None], (t * e * dosc)[:, None]]
-    cols += [(-t * coef[1 + n + k] * np.exp(-lam * t))[:, None] for k, lam in enumerate(lams)]
-    jac = np.hstack(cols)
+    # full Jacobian over linear and nonlinear parameters, for the covariance
+    jac_all = np.hstack([b, derivatives(p, coef)])
     try:
-        cov = np.linalg.inv(jac.T @ jac) * s2
+        cov = np.linalg.inv(jac_all.T @ jac_all) * s2
         sd_all = np.sqrt(np.abs(np.diag(cov)))
     except np.linalg.LinAlgError:
-        sd_all = np.full(jac.shape[1], np.inf)
+        sd_all = np.full(jac_all.shape[1], np.inf)
     return p, sd_all[b.shape[1]:], coef, sd_all[:b.shape[1]], math.sqrt(s2)
 
 
