@@ -76,6 +76,22 @@ def test_encoders_are_byte_identical_to_rosbags(name):
     assert ours == bytes(TS.serialize_cdr(theirs, msgtype))
 
 
+@pytest.mark.parametrize(('frame', 'names', 'n_pos', 'n_vel'), [
+    ('', [], 0, 0), ('w', ['a'], 1, 0), ('world', ['swing_x', 'bc', ''], 3, 3),
+    ('abcdefg', ['x' * 5, 'yy'], 0, 2), ('', ['trolley', 'swing_x', 'swing_y', 'cable'], 4, 4)])
+def test_joint_states_of_every_layout_are_byte_identical_to_rosbags(frame, names, n_pos, n_vel):
+    """The cached layout (codec._joint_layout) for names and frames that pad differently, with
+    and without positions or velocities, twice (the second from the cache)."""
+    for k in range(2):
+        pos = [0.5 * i - k for i in range(n_pos)]
+        vel = [1e-3 * i + k for i in range(n_vel)]
+        theirs = TS.types[codec.JOINT_STATE](
+            header=_header(STAMP + k, frame), name=names, position=np.array(pos, dtype=float),
+            velocity=np.array(vel, dtype=float), effort=np.array([], dtype=np.float64))
+        assert codec.joint_state(STAMP + k, names, pos, vel, frame_id=frame) == bytes(
+            TS.serialize_cdr(theirs, codec.JOINT_STATE))
+
+
 def _plain(msg):
     """Nested plain values of an rclpy or a rosbags message (field names are shared)."""
     if hasattr(msg, 'get_fields_and_field_types'):  # rclpy

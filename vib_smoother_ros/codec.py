@@ -15,6 +15,7 @@ the angular velocity of sensor_msgs/Imu.
 from __future__ import annotations
 
 import struct
+from functools import lru_cache
 from typing import TYPE_CHECKING, Final
 
 from vib_smoother_ros.types import NS_PER_S
@@ -39,6 +40,7 @@ _TWIST = struct.Struct('<4x6d')
 _FLOAT64 = struct.Struct('<4xd')
 _SIX = struct.Struct('<6d')
 _ONE = struct.Struct('<d')
+_STAMP = struct.Struct('<iI')
 
 
 class DecodeError(ValueError):
@@ -177,16 +179,36 @@ def clock(stamp_ns: int) -> bytes:
 
 def joint_state(stamp_ns: int, names: Sequence[str], positions: Sequence[float],
                 velocities: Sequence[float] = (), frame_id: str = '') -> bytes:
-    """sensor_msgs/JointState (no efforts)."""
+    """sensor_msgs/JointState (no efforts).  A plant publishes the same names every tick, so
+    the constant bytes are laid out once per (frame, names, lengths): a message is then its
+    stamp and two packs of doubles between them."""
+    sec, nsec = divmod(int(stamp_ns), NS_PER_S)
+    names_part, pos, vel_count, vel, tail = _joint_layout(frame_id, tuple(names),
+                                                          len(positions), len(velocities))
+    return b''.join((_HEADER, _STAMP.pack(sec, nsec), names_part, pos.pack(*positions),
+                     vel_count, vel.pack(*velocities), tail))
+
+
+@lru_cache(maxsize=64)
+def _joint_layout(frame_id: str, names: tuple[str, ...], n_pos: int, n_vel: int
+                  ) -> tuple[bytes, struct.Struct, bytes, struct.Struct, bytes]:
+    """A JointState's constant bytes, laid out by :class:`_Out`'s alignment rules: after the
+    stamp, the frame, names and position count (padded); between the arrays, the velocity count
+    (padded); after them, the empty efforts."""
     out = _Out()
-    out.header(stamp_ns, frame_id)
+    out.header(0, frame_id)
     out.u32(len(names))
     for n in names:
         out.string(n)
-    out.seq_f64(positions)
-    out.seq_f64(velocities)
-    out.seq_f64(())
-    return bytes(out.buf)
+    parts: list[bytes] = []
+    mark = len(_HEADER) + _STAMP.size
+    for count in (n_pos, n_vel):
+        out.seq_f64([0.0] * count)
+        parts.append(bytes(out.buf[mark:len(out.buf) - 8 * count]))
+        mark = len(out.buf)
+    out.u32(0)
+    return (parts[0], struct.Struct(f'<{n_pos}d'), parts[1], struct.Struct(f'<{n_vel}d'),
+            bytes(out.buf[mark:]))
 
 
 def pose_stamped(stamp_ns: int, frame_id: str, position: Sequence[float],
