@@ -176,7 +176,8 @@ def test_the_chunk_reader_gives_what_rosbags_gives(monkeypatch, tmp_path):
     with open_writer(unordered) as w:
         for k, stamp in enumerate((3, 1, 2, 2, 0)):
             w.write('/cable_length', codec.FLOAT64, stamp, codec.float64(float(k)))
-    for bag in [*FIXTURES, unordered]:
+    bare = next(FIXTURES[0].glob('*.mcap'))  # rosbags also reads a bare .mcap file
+    for bag in [*FIXTURES, unordered, bare]:
         assert io._chunked(bag, {'/cmd_vel'}) is not None  # the fast path is the one taken
         fast = read_messages(bag)
         with monkeypatch.context() as m:

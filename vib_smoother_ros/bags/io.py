@@ -137,7 +137,8 @@ def _string(buf: bytes, at: int) -> tuple[str, int]:
 def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
     """The messages on ``topics`` read straight from the chunks (module docstring), or None
     when the bag is not one MCAP file of uncompressed, time-ordered, indexed chunks."""
-    files = [p for p in path.iterdir() if p.suffix in ('.mcap', '.db3')]
+    files = ([p for p in path.iterdir() if p.suffix in ('.mcap', '.db3')] if path.is_dir()
+             else [path])  # rosbags also opens a bare .mcap file
     if len(files) != 1 or files[0].suffix != '.mcap':
         return None
     try:
