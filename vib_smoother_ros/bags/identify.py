@@ -149,10 +149,11 @@ class _Signals:
     angle: str | None = None  # 'angle' or 'rate' when the swing is a pendulum angle [rad(/s)]
 
 
-def _twist_vector(data: bytes, msgtype: str) -> tuple[float, ...]:
+def _twist_reader(msgtype: str | None) -> Callable[[bytes], tuple[float, ...]]:
+    """The 6-vector of a Twist or a TwistStamped, by the topic's type."""
     if msgtype == codec.TWIST_STAMPED:
-        return codec.read_twist_stamped(data)[2]
-    return codec.read_twist(data)
+        return lambda data: codec.read_twist_stamped(data)[2]
+    return codec.read_twist
 
 
 def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
@@ -176,33 +177,30 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
         command_topic = next((t for t in ('/cmd_vel_smoothed', '/cmd_vel') if t in topics), None)
     if command_topic is not None and command_topic not in topics:
         raise IdentifyError(f'{bag}: no command topic {command_topic}')
-    wanted = [t for t in (swing_topic, length_topic, command_topic, '/cmd_vel')
-              if t is not None and t in topics]
     sig = _Signals(angle='rate' if swing_type == codec.IMU else 'angle')
+
+    def imu_rate(data: bytes) -> float:
+        return codec.read_imu_angular_velocity(data)[1][IMU_COMPONENT[axis]]
+
+    swing = {codec.JOINT_STATE: _JointReader(str(bag), swing_joint, axis, sig).read,
+             codec.FLOAT64: codec.read_float64, codec.IMU: imu_rate}[swing_type]
+    # per topic, where its samples go: (times, values, decoder); one topic may feed two
+    sinks: dict[str, list[tuple[list[float], list[Any], Callable[[bytes], Any]]]] = {}
+    for topic, times, values, decode in (
+            (swing_topic, sig.t_swing, sig.swing, swing),
+            (length_topic, sig.t_length, sig.length, codec.read_float64),
+            (command_topic, sig.t_command, sig.command, _twist_reader(topics.get(command_topic))),
+            ('/cmd_vel', sig.t_operator, sig.operator, _twist_reader(topics.get('/cmd_vel')))):
+        if topic in topics:
+            sinks.setdefault(topic, []).append((times, values, decode))
     t0: int | None = None
-    joint = _JointReader(str(bag), swing_joint, axis, sig)
-    for m in iter_messages(bag, wanted):
+    for m in iter_messages(bag, list(sinks)):
         t0 = m.stamp_ns if t0 is None else t0
         t = (m.stamp_ns - t0) / NS_PER_S
         try:
-            if m.topic == swing_topic:
-                if swing_type == codec.JOINT_STATE:
-                    value = joint.read(m.data)
-                elif swing_type == codec.FLOAT64:
-                    value = codec.read_float64(m.data)
-                else:
-                    value = codec.read_imu_angular_velocity(m.data)[1][IMU_COMPONENT[axis]]
-                sig.t_swing.append(t)
-                sig.swing.append(value)
-            if m.topic == length_topic:
-                sig.t_length.append(t)
-                sig.length.append(codec.read_float64(m.data))
-            if m.topic == command_topic:
-                sig.t_command.append(t)
-                sig.command.append(_twist_vector(m.data, m.msgtype))
-            if m.topic == '/cmd_vel':
-                sig.t_operator.append(t)
-                sig.operator.append(_twist_vector(m.data, m.msgtype))
+            for times, values, decode in sinks[m.topic]:
+                values.append(decode(m.data))
+                times.append(t)
         except codec.DecodeError as err:
             raise IdentifyError(f'{bag}: a damaged {m.topic} message at {t:.3f} s ({err})'
                                 ) from None
