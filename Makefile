@@ -24,7 +24,7 @@ demo: venv
 
 test: venv lint
 	-$(VENV)/bin/fastdds shm clean >/dev/null 2>&1
-	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 -m 'not serial' test
+	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 --dist worksteal -m 'not serial' test
 	$(PY) -m pytest -q -m serial test
 
 lint: venv

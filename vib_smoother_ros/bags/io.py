@@ -222,7 +222,7 @@ def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]]
                         if c is not None:
                             msgs.append(RawMessage(c[0], c[1], t, bytes(body[at + 31:end])))
                     at = end
-            except (ValueError, struct.error) as err:
+            except (ValueError, IndexError, struct.error) as err:
                 raise _one_line(path, err, 'damaged bag') from None
             msgs.sort(key=lambda r: r.stamp_ns)
             yield from msgs
