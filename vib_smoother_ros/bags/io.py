@@ -205,22 +205,22 @@ def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]]
                 at = 9 + 28
                 at += 4 + _U32.unpack_from(rec, at)[0]  # the (empty) compression name
                 n = _U64.unpack_from(rec, at)[0]
-                body = memoryview(rec)[at + 8:at + 8 + n]
-                if rec[0] != _OP_CHUNK or len(body) != n or n != size or (
-                        crc and zlib.crc32(body) != crc):
+                at += 8  # the chunk's records are rec[at:stop]
+                stop = at + n
+                if rec[0] != _OP_CHUNK or len(rec) < stop or n != size or (
+                        crc and zlib.crc32(memoryview(rec)[at:stop]) != crc):
                     raise ValueError(f'chunk at byte {offset} is damaged')
                 msgs = []
-                at = 0
-                while at < n:
-                    op, m = _RECORD.unpack_from(body, at)
+                while at < stop:
+                    op, m = _RECORD.unpack_from(rec, at)
                     end = at + 9 + m
-                    if end > n:
+                    if end > stop:
                         raise ValueError(f'a record runs past its chunk at byte {offset}')
                     if op == _OP_MESSAGE:
-                        cid, _, t, _ = _MESSAGE.unpack_from(body, at + 9)
+                        cid, _, t, _ = _MESSAGE.unpack_from(rec, at + 9)
                         c = channels.get(cid)
                         if c is not None:
-                            msgs.append(RawMessage(c[0], c[1], t, bytes(body[at + 31:end])))
+                            msgs.append(RawMessage(c[0], c[1], t, rec[at + 31:end]))
                     at = end
             except (ValueError, IndexError, struct.error) as err:
                 raise _one_line(path, err, 'damaged bag') from None
