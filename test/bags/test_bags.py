@@ -324,3 +324,34 @@ def test_replay_runs_every_plant(entry, tmp_path):
     swing = [swing_of(dict(zip(names, pos, strict=True))) for _, names, pos, _ in states]
     assert np.all(np.isfinite(swing))
     assert max(swing) > 0.0
+
+
+
+@pytest.mark.parametrize('failing', [{2}, {2, 3}], ids=['restored', 'kept'])
+def test_an_output_that_cannot_be_renamed_leaves_the_old_one(tmp_path, monkeypatch, failing):
+    """--overwrite renames three times at most: the old output aside (1), the new one into place
+    (2), and, should 2 fail, the old one back (3).  When 2 fails the old output is back; when 3
+    fails too, the staging folder that holds it is kept, never deleted."""
+    from vib_smoother_ros.bags.io import staged
+    out = tmp_path / 'out.csv'
+    out.write_text('old')
+    real, calls = Path.rename, []
+
+    def rename(self, target):
+        calls.append(self)
+        if len(calls) in failing:
+            raise OSError('cannot rename')
+        return real(self, target)
+
+    monkeypatch.setattr(Path, 'rename', rename)
+    with pytest.raises(OSError, match='cannot rename'), staged(out, overwrite=True) as built:
+        built.write_text('new')
+    monkeypatch.undo()
+    if failing == {2}:
+        assert out.read_text() == 'old'
+        assert not list(tmp_path.glob('.out.csv.partial-*'))
+    else:
+        assert not out.exists()
+        kept = [p / '.old' for p in tmp_path.glob('.out.csv.partial-*')]
+        assert len(kept) == 1
+        assert kept[0].read_text() == 'old'

@@ -7,7 +7,7 @@ corrupt files, unknown message types) become :class:`BagError` with one line nam
 rosbags opens and checks every bag.  The messages of the layout this package and ``ros2 bag
 record`` write by default -- one MCAP file, uncompressed chunks in time order -- are then read
 chunk by chunk straight from the records (the MCAP specification's Chunk and Message records,
-CRC checked), in the order rosbags gives: log time, then file order.  That is about five times
+CRC checked), in the order rosbags gives: log time, then file order.  That is about three times
 faster than rosbags' general reader; any other layout (compressed or overlapping chunks, split
 files, no summary) goes through rosbags.
 
@@ -301,7 +301,8 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
 
     ``kind`` is ``'file'`` or ``'bag'`` (a directory the block creates, named like the output so
     its storage files are too).  On any error, or an interrupt, what was built is removed and
-    ``path`` is left as it was.
+    ``path`` is left as it was.  The staging folder is only ever one this call created; should
+    the old output fail to move back into place, the folder is kept, since it then holds it.
     """
     out = check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -321,7 +322,9 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
         else:
             built.rename(out)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        stranded = (stage / '.old').exists() and not out.exists()  # the old output, unrestored
+        if not stranded:
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 @contextmanager

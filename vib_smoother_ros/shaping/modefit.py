@@ -7,11 +7,10 @@ search over :math:`(\sigma_i, \omega_i, \lambda)`, which starts from the largest
 (Hann window, zero padding, parabolic refinement).  The decay is a vehicle's velocity loop
 settling after a stop (a real pole of the closed loop, docs/theory.md 7): left out of the model,
 it bends the sinusoid's fit (a helicopter's frequency came out 1 % low, a quadrotor's damping
-0.006 high).  The covariance of
-the final fit (Jacobian over every parameter, residual variance) gives each estimate's standard
-deviation; a mode counts only when its amplitude is ``min_snr`` standard errors or more
-(docs/theory.md 7).  :math:`\omega_n = \sqrt{\omega^2 + \sigma^2}`, :math:`\zeta =
-\sigma/\omega_n`.
+0.006 high).  The covariance of the final fit (Jacobian over every parameter, residual variance)
+gives each estimate's standard deviation; a mode counts only when its amplitude is ``min_snr``
+standard errors or more (docs/theory.md 7).  :math:`\omega_n = \sqrt{\omega^2 + \sigma^2}`,
+:math:`\zeta = \sigma/\omega_n`.
 """
 
 from __future__ import annotations
@@ -154,6 +153,7 @@ def fit_free_swing(t: FloatArray, y: FloatArray) -> dict[str, float] | None:
     p, sd, coef, coef_sd, rms = fit_modes(t, y, [(0.01 * w, w)])
     decays: list[float] = []
     pd, sdd, coefd, coefd_sd, rmsd = fit_modes(t, y, [tuple(p)], [DECAY_GUESS * p[1]])
+    # kept when significant and not pinned at its upper bound (2 omega_d: no longer slow)
     if abs(coefd[3]) >= MIN_SNR_SECOND * coefd_sd[3] and pd[2] < 1.99 * pd[1]:
         p, sd, coef, coef_sd, rms = pd[:2], sdd[:2], coefd, coefd_sd, rmsd
         decays = [float(pd[2])]
