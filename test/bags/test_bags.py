@@ -1,8 +1,11 @@
 """Bags offline: fixtures, deterministic replay on every fixture, reports, bad input."""
 
 import json
+import struct
 import subprocess
 import sys
+import zlib
+from io import BytesIO
 from pathlib import Path
 
 import numpy as np
@@ -185,9 +188,11 @@ def test_the_chunk_reader_gives_what_rosbags_gives(monkeypatch, tmp_path):
             assert fast == read_messages(bag), bag.name
 
 
-def test_a_chunk_damaged_part_way_is_one_line_when_reached(tmp_path):
-    """A record whose length runs past its chunk (the summary intact, so the bag opens) is a
-    BagError naming the bag when the reading gets there, after the chunks before it."""
+@pytest.mark.parametrize('damage', ['crc', 'bounds'])
+def test_a_chunk_damaged_part_way_is_one_line_when_reached(tmp_path, damage):
+    """A chunk whose bytes no longer match its CRC, or (CRC unset, as other writers leave it) a
+    record whose length runs past its chunk: the summary is intact, so the bag opens, and the
+    reading raises a BagError naming the bag when it gets there."""
     s = scenarios()[0]
     write_scenario(s, tmp_path)
     bag = tmp_path / s.name
@@ -196,12 +201,94 @@ def test_a_chunk_damaged_part_way_is_one_line_when_reached(tmp_path):
         first = make_reader(fh).get_summary().chunk_indexes[0].chunk_start_offset
     raw = bytearray(mcap.read_bytes())
     records = first + 9 + 28 + 4 + 8  # after the chunk's header: its first record's opcode
-    raw[records + 1:records + 9] = (2**40).to_bytes(8, 'little')
+    if damage == 'crc':
+        raw[records + 40] ^= 0xFF  # a byte of the first message's payload
+    else:
+        raw[first + 9 + 24:first + 9 + 28] = bytes(4)  # uncompressed_crc 0: not checked
+        raw[records + 1:records + 9] = (2**40).to_bytes(8, 'little')
     mcap.write_bytes(bytes(raw))
     with pytest.raises(BagError, match='damaged bag') as err:
         read_messages(bag)
     assert str(bag) in str(err.value)
+    assert ('damaged' if damage == 'crc' else 'runs past its chunk') in str(err.value)
     assert len(str(err.value).splitlines()) == 1
+
+
+def test_our_mcap_writer_is_read_alike_by_rosbags_mcap_and_the_chunk_reader(tmp_path):
+    """bags/mcap_records.py's storage against rosbags' own MCAP storage, on a bag of several
+    chunks whose second topic first appears after the first chunk has closed: rosbags, the mcap
+    library (every CRC checked, messages decoded by mcap-ros2-support) and the chunk reader read
+    the same messages, and metadata.yaml is the one rosbags writes."""
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    from vib_smoother_ros.bags import io
+    msgs = [('/cmd_vel', codec.TWIST, T0 + k * 10_000_000, codec.twist([k * 1e-3, 0, 0, 0, 0, 0]))
+            for k in range(30_000)]  # 2.4 MB: three chunks
+    msgs[20_000:20_000] = [('/cable_length', codec.FLOAT64, T0 + k * 10_000_000,
+                            codec.float64(5.0 + k)) for k in range(20_000, 20_100)]
+    ours = _bag(tmp_path / 'ours', msgs)
+    theirs = tmp_path / 'theirs'
+    with Writer(theirs, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {}
+        for topic, kind, stamp, data in msgs:
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, kind, typestore=io.TYPESTORE)
+            w.write(conns[topic], stamp, data)
+    expected = [(t, k, s, d) for t, k, s, d in sorted(msgs, key=lambda m: m[2])]
+    with Reader(ours) as r:
+        assert [(c.topic, c.msgtype, t, bytes(d)) for c, t, d in r.messages()] == expected
+    with next(ours.glob('*.mcap')).open('rb') as fh:
+        reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        assert len(reader.get_summary().chunk_indexes) >= 3
+        got = [(c.topic, s.name, m.log_time, m.data, decoded)
+               for s, c, m, decoded in reader.iter_decoded_messages(log_time_order=True)]
+    assert [g[:4] for g in got] == expected
+    stats = reader.get_summary().statistics
+    assert (stats.message_count, stats.schema_count, stats.channel_count, stats.chunk_count) == (
+        len(msgs), 2, 2, len(reader.get_summary().chunk_indexes))
+    assert (stats.message_start_time, stats.message_end_time) == (expected[0][2], expected[-1][2])
+    assert sorted(stats.channel_message_counts.values()) == [100, 30_000]
+    assert _check_records(next(ours.glob('*.mcap')).read_bytes()) == len(msgs)
+    assert got[0][4].linear.x == 0.0
+    assert got[-1][4].linear.x == pytest.approx(29.999)
+    assert io._chunked(ours, {'/cmd_vel', '/cable_length'}) is not None
+    assert [tuple(m) for m in read_messages(ours)] == expected
+    assert (ours / 'metadata.yaml').read_text() == (theirs / 'metadata.yaml').read_text(
+        ).replace('theirs.mcap', 'ours.mcap')
+
+
+def _check_records(raw):
+    """Every Message Index entry points at a Message of its channel and log time in the chunk
+    before it, and the footer's summary CRC is the CRC of the bytes the MCAP specification names
+    (summary start through the footer's summary_offset_start).  Returns the entries seen."""
+    from mcap.records import Chunk, Footer, MessageIndex
+    from mcap.stream_reader import StreamReader
+    chunk, indexed, footers = None, 0, 0
+    for rec in StreamReader(BytesIO(raw), emit_chunks=True, validate_crcs=True).records:
+        if isinstance(rec, Chunk):
+            chunk = rec.data
+        elif isinstance(rec, MessageIndex):
+            for log_time, offset in rec.records:
+                assert chunk[offset] == 0x05  # a Message record
+                channel, _, stamp = struct.unpack_from('<HIQ', chunk, offset + 9)
+                assert (channel, stamp) == (rec.channel_id, log_time)
+                indexed += 1
+        elif isinstance(rec, Footer):
+            end = len(raw) - 8 - 4  # magic, then the crc field
+            assert rec.summary_crc == zlib.crc32(raw[rec.summary_start:end])
+            footers += 1
+    assert footers == 1
+    return indexed
+
+
+def test_an_empty_bag_from_our_writer_opens(tmp_path):
+    """A bag with no message (a replay of nothing) is a valid MCAP file to both libraries."""
+    bag = _bag(tmp_path / 'empty', [])
+    assert read_messages(bag) == []
+    with next(bag.glob('*.mcap')).open('rb') as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        assert reader.get_summary().statistics.message_count == 0
+        assert list(reader.iter_messages()) == []
 
 
 def test_a_wild_stamp_is_refused_not_run(tmp_path):

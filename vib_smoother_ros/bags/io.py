@@ -1,5 +1,9 @@
 """rosbag2 directories with MCAP storage, through rosbags (pure Python, no ROS install).
 
+rosbags writes each bag's connections and ``metadata.yaml``; the MCAP file itself is written by
+:class:`~.mcap_records.ChunkedStorage`, about six times faster per message than rosbags' own MCAP
+storage and in the layout read fastest below.
+
 Reading streams: :func:`iter_messages` yields one message at a time in log-time order, so a
 command over a bag of any length holds only what it keeps.  Damaged bags (missing, truncated,
 corrupt files, unknown message types) become :class:`BagError` with one line naming the file.
@@ -30,8 +34,28 @@ from itertools import pairwise
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
+
+from vib_smoother_ros.bags.mcap_records import (
+    CHUNK,
+    CHUNK_INDEX,
+    FOOTER_LEN,
+    MAGIC,
+    MESSAGE,
+    OP_CHANNEL,
+    OP_CHUNK,
+    OP_CHUNK_INDEX,
+    OP_FOOTER,
+    OP_MESSAGE,
+    OP_SCHEMA,
+    RECORD,
+    U16,
+    U32,
+    U64,
+    BagFileWriter,
+    read_string,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Iterable, Iterator
@@ -119,21 +143,6 @@ def iter_messages(path: str | Path, topics: Iterable[str] | None = None
             reader.close()
 
 
-_MAGIC = b'\x89MCAP0\r\n'
-_RECORD = struct.Struct('<BQ')  # opcode, content length
-_U16, _U32, _U64 = struct.Struct('<H'), struct.Struct('<I'), struct.Struct('<Q')
-_FOOTER_LEN = 9 + 20 + len(_MAGIC)  # footer record (summary start, offset start, crc) + magic
-_CHUNK_INDEX = struct.Struct('<QQQQ')  # message start and end time, chunk offset and length
-_CHUNK = struct.Struct('<QQQI')  # message start and end time, uncompressed size and crc
-_MESSAGE = struct.Struct('<HIQQ')  # channel, sequence, log time, publish time
-_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_CHUNK_INDEX = 0x03, 0x04, 0x05, 0x06, 0x08
-
-
-def _string(buf: bytes, at: int) -> tuple[str, int]:
-    n = _U32.unpack_from(buf, at)[0]
-    return buf[at + 4:at + 4 + n].decode(), at + 4 + n
-
-
 def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
     """The messages on ``topics`` read straight from the chunks (module docstring), or None
     when the bag is not one MCAP file of uncompressed, time-ordered, indexed chunks."""
@@ -157,32 +166,32 @@ def _summary(fh: Any, size: int) -> tuple[dict[int, tuple[str, str]], list[tuple
                                           ] | None:
     """Channels (id -> topic, type) and chunks (offset, length) from the summary section, or
     None when the chunks are compressed or overlap in time."""
-    fh.seek(size - _FOOTER_LEN)
-    tail = fh.read(_FOOTER_LEN)
-    if tail[-8:] != _MAGIC or tail[0] != 0x02:
+    fh.seek(size - FOOTER_LEN)
+    tail = fh.read(FOOTER_LEN)
+    if tail[-8:] != MAGIC or tail[0] != OP_FOOTER:
         return None
-    start = _U64.unpack_from(tail, 9)[0]
+    start = U64.unpack_from(tail, 9)[0]
     if start == 0:
         return None
     fh.seek(start)
-    buf = fh.read(size - _FOOTER_LEN - start)
+    buf = fh.read(size - FOOTER_LEN - start)
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
     index: list[tuple[int, int, int, int]] = []
     at = 0
     while at < len(buf):
-        op, n = _RECORD.unpack_from(buf, at)
+        op, n = RECORD.unpack_from(buf, at)
         at += 9
-        if op == _OP_SCHEMA:
-            schemas[_U16.unpack_from(buf, at)[0]] = _string(buf, at + 2)[0]
-        elif op == _OP_CHANNEL:
-            cid, sid = _U16.unpack_from(buf, at)[0], _U16.unpack_from(buf, at + 2)[0]
-            channels[cid] = (_string(buf, at + 4)[0], sid)
-        elif op == _OP_CHUNK_INDEX:
-            t0, t1, offset, length = _CHUNK_INDEX.unpack_from(buf, at)
+        if op == OP_SCHEMA:
+            schemas[U16.unpack_from(buf, at)[0]] = read_string(buf, at + 2)[0]
+        elif op == OP_CHANNEL:
+            cid, sid = U16.unpack_from(buf, at)[0], U16.unpack_from(buf, at + 2)[0]
+            channels[cid] = (read_string(buf, at + 4)[0], sid)
+        elif op == OP_CHUNK_INDEX:
+            t0, t1, offset, length = CHUNK_INDEX.unpack_from(buf, at)
             j = at + 32
-            j += 4 + _U32.unpack_from(buf, j)[0] + 8  # message index offsets and length
-            if _string(buf, j)[0]:
+            j += 4 + U32.unpack_from(buf, j)[0] + 8  # message index offsets and length
+            if read_string(buf, j)[0]:
                 return None  # compressed
             index.append((offset, length, t0, t1))
         at += n
@@ -201,23 +210,23 @@ def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]]
             try:
                 fh.seek(offset)
                 rec = fh.read(9 + length)
-                _, _, size, crc = _CHUNK.unpack_from(rec, 9)
+                _, _, size, crc = CHUNK.unpack_from(rec, 9)
                 at = 9 + 28
-                at += 4 + _U32.unpack_from(rec, at)[0]  # the (empty) compression name
-                n = _U64.unpack_from(rec, at)[0]
+                at += 4 + U32.unpack_from(rec, at)[0]  # the (empty) compression name
+                n = U64.unpack_from(rec, at)[0]
                 at += 8  # the chunk's records are rec[at:stop]
                 stop = at + n
-                if rec[0] != _OP_CHUNK or len(rec) < stop or n != size or (
+                if rec[0] != OP_CHUNK or len(rec) < stop or n != size or (
                         crc and zlib.crc32(memoryview(rec)[at:stop]) != crc):
                     raise ValueError(f'chunk at byte {offset} is damaged')
                 msgs = []
                 while at < stop:
-                    op, m = _RECORD.unpack_from(rec, at)
+                    op, m = RECORD.unpack_from(rec, at)
                     end = at + 9 + m
                     if end > stop:
                         raise ValueError(f'a record runs past its chunk at byte {offset}')
-                    if op == _OP_MESSAGE:
-                        cid, _, t, _ = _MESSAGE.unpack_from(rec, at + 9)
+                    if op == OP_MESSAGE:
+                        cid, _, t, _ = MESSAGE.unpack_from(rec, at + 9)
                         c = channels.get(cid)
                         if c is not None:
                             msgs.append(RawMessage(c[0], c[1], t, rec[at + 31:end]))
@@ -241,7 +250,7 @@ def bag_span(path: str | Path) -> tuple[int, int, int]:
 class BagWriter:
     """Write serialised messages by topic; connections are added on first use."""
 
-    def __init__(self, writer: Writer) -> None:
+    def __init__(self, writer: BagFileWriter) -> None:
         self._writer = writer
         self._conns: dict[str, Any] = {}
         self.count = 0
@@ -331,6 +340,6 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
 def open_writer(path: str | Path, *, overwrite: bool = False,
                 inputs: Iterable[str | Path] = ()) -> Iterator[BagWriter]:
     """A bag writer whose bag becomes ``path`` only when the block completes (module rules)."""
-    with staged(path, overwrite=overwrite, inputs=inputs, kind='bag') as built, Writer(
+    with staged(path, overwrite=overwrite, inputs=inputs, kind='bag') as built, BagFileWriter(
             built, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         yield BagWriter(w)
