@@ -2,6 +2,7 @@
 
 import itertools
 import os
+import signal
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -14,6 +15,12 @@ settings.load_profile(os.environ.get('HYPOTHESIS_PROFILE', 'dev'))
 
 # Every test run keeps DDS on loopback, whatever started pytest.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+# A run started in the background of a script (`make test &`) inherits SIGINT ignored, and every
+# command a test starts would inherit that too, so the Ctrl-C tests could not interrupt them.  A
+# handled signal is reset to the default at exec: the commands get Python's KeyboardInterrupt.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 _counter = itertools.count()

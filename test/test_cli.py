@@ -96,6 +96,32 @@ def test_bad_input_is_one_line_and_exit_2(args, word):
     one_line_error(run(*args, check=False), word)
 
 
+_INTERRUPTED_WITH_A_FAILING_DESTRUCTOR = """
+import argparse, sys
+from vib_smoother_ros.cli import main as m
+class HalfBuilt:
+    def __del__(self):
+        raise RuntimeError('a destructor left half-built by the interrupt')
+def interrupted(args):
+    sys.modules['__main__'].kept = HalfBuilt()  # lives until the interpreter's teardown
+    raise KeyboardInterrupt
+class Parser:
+    def parse_args(self, argv):
+        return argparse.Namespace(func=interrupted, command='replay')
+m.build_parser = Parser
+sys.exit(m.main([]))
+"""
+
+
+def test_ctrl_c_is_one_line_even_when_a_destructor_fails_at_exit():
+    """Ctrl-C can leave a library's objects half-built (numba loading its kernels); their
+    destructors failing at exit must not print tracebacks after the one line."""
+    proc = subprocess.run([sys.executable, '-c', _INTERRUPTED_WITH_A_FAILING_DESTRUCTOR],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 130
+    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
+
+
 def test_filter_matches_lfilter_and_passes_the_hoist_through(tmp_path):
     """filter smooths linear.x (two-piece at the logged length), passes linear.z, settles
     exactly; with fast limits the output is the FIR filter of the held command (lfilter)."""

@@ -16,7 +16,14 @@ from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import iter_messages
 from vib_smoother_ros.bags.replay import replay
 from vib_smoother_ros.bags.report import report
-from vib_smoother_ros.bags.scenarios import CMD_HZ, Scenario, _constant_length, _profile, write_scenario
+from vib_smoother_ros.bags.scenarios import (
+    CMD_HZ,
+    Scenario,
+    _constant_length,
+    _profile,
+    scenarios,
+    write_scenario,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = sorted(p for p in (ROOT / 'bags').iterdir() if p.is_dir())
@@ -167,10 +174,12 @@ def test_ctrl_c_during_play_record_keeps_a_valid_bag_of_what_was_received(procs,
 
 
 def test_ctrl_c_during_replay_leaves_nothing(tmp_path):
-    """SIGINT during an offline replay: no output, no staged leftovers, exit 130, one line."""
+    """SIGINT during an offline replay: no output, no staged leftovers, exit 130, one line.
+    The bag is a 6-minute one (about a second of replay), so the signal lands mid-run."""
+    bag = write_scenario(scenarios(long_hours=0.1)[0], tmp_path / 'in')
     out = tmp_path / 'out'
     p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'replay',
-                          str(ROOT / 'bags' / 'random_teleop'), '--params',
+                          str(bag), '--params',
                           str(ROOT / 'config' / 'bridge_crane.yaml'), '--output', str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     wait_for(lambda: any(tmp_path.glob('.out.partial-*/out/*.mcap')), 60, 'the replay to start')
@@ -179,4 +188,4 @@ def test_ctrl_c_during_replay_leaves_nothing(tmp_path):
     assert p.returncode == 130
     assert stderr.count('\n') == 1, stderr
     assert 'interrupted' in stderr
-    assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == [tmp_path / 'in']

@@ -38,6 +38,10 @@ def _version() -> str:
         return 'unknown'
 
 
+def _quiet(_unraisable: object) -> None:
+    """An unraisable-exception hook that prints nothing (see :func:`main`)."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every subcommand registered."""
     parser = argparse.ArgumentParser(
@@ -62,6 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f'vib-smoother {args.command}: interrupted; no partial output was left',
               file=sys.stderr)
+        # The interrupt can leave a library's objects half-built (numba's compiled kernels
+        # loading); their destructors may then fail at exit, which Python would print as
+        # 'Exception ignored' tracebacks after the line above.  The outputs are cleaned up by now.
+        sys.unraisablehook = _quiet
         return 130
     except BrokenPipeError:  # e.g. piped into head
         return 0
