@@ -142,6 +142,7 @@ def main() -> None:
     table = swing.swing_table(quick)
     dp = swing.double_pendulum_modes(quick)
     hoist = swing.hoisting(quick)
+    timing = swing.hoist_timing(quick)
     ei = positioning.ei_family(quick)
     moves = positioning.move_durations(quick)
     stops = positioning.stop_prediction(quick)
@@ -158,7 +159,8 @@ def main() -> None:
             'machine': f'{platform.machine()}, {os.cpu_count()} cores', 'quick': quick,
             'seconds': time.perf_counter() - started}
     results = {'meta': meta, 'tick_cost': cost, 'offline': offline, 'replay': rspeed,
-               'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'latency': latency,
+               'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'hoist_timing': timing,
+               'latency': latency,
                'tick_to_publish': tick_pub, 'ei_family': ei, 'moves': moves,
                'stop_prediction': stops, 'reliability': faults, 'identify_speed': ident_speed,
                'tracking': tracking, 'commissioned': commissioned, 'sweep': sweep,
@@ -193,6 +195,16 @@ def main() -> None:
               f'{r["uncorrected_m"]:.4f} | {r["frozen_m"]:.4f} | {_f(r["live"])} | '
               f'{_f(r["uncorrected"])} | {_f(r["frozen"])} | {_f(r["ratio"], ".2f")} |'
               for r in hoist]
+    lines += ['', '### Hoisting: live against frozen over the hoist\'s timing', '',
+              'The same move with the 9 m -> 4 m hoist in 5 s or 2.5 s, starting at each of '
+              f'{", ".join(f"{s:g}" for s in swing.HOIST_STARTS_S)} s (the move accelerates at '
+              '1-2.6 s and stops from 11 s): in how many the live residual is no larger than the '
+              'frozen kernel\'s, the median and worst ratio, and the mean residuals.', '',
+              '| filter | hoist [s] | live no larger | median live / frozen | worst | '
+              'mean live [rad] | mean frozen [rad] |', '|---|---|---|---|---|---|---|']
+    lines += [f'| {r["filter"]} | {r["hoist_s"]:g} | {r["live_wins"]} of {r["timings"]} | '
+              f'{r["median_ratio"]:.2f} | {r["worst_ratio"]:.2f} | {_f(r["mean_live"])} | '
+              f'{_f(r["mean_frozen"])} |' for r in timing]
     lines += ['', '### EI family against the curve fits', '',
               'Peak V over the 5 % band of each reference fit (Klipper\'s tables; Huang\'s printed '
               'EI fit), the fit\'s own peak there and the design\'s.', '',

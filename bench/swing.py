@@ -221,3 +221,31 @@ def hoisting(quick: bool = False) -> list[dict[str, object]]:
                          'live': live, 'uncorrected': plain, 'frozen': frozen,
                          'ratio': live / frozen if frozen > 0 else float('nan')})
     return rows
+
+
+HOIST_STARTS_S = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)
+"""Start times of the hoist [s] in :func:`hoist_timing` (the move accelerates at 1-2.6 s and
+stops from 11 s)."""
+
+
+def hoist_timing(quick: bool = False) -> list[dict[str, object]]:
+    """Live retune against the kernel frozen at 9 m, per shaper and hoist duration (5 s, and
+    2.5 s: the fast hoist), over the hoist's start times :data:`HOIST_STARTS_S`: in how many the
+    live residual is no larger, the median ratio and the mean residuals [rad].  One profile of
+    :func:`hoisting` is one start time; this says whether its verdict is the shaper's or the
+    timing's."""
+    shapers = ['two-piece'] if quick else [d.name for d in SHAPERS if d.family != 'none']
+    starts = HOIST_STARTS_S[3:5] if quick else HOIST_STARTS_S
+    rows = []
+    for shaper in shapers:
+        for duration in ((2.5,) if quick else (5.0, 2.5)):
+            runs = [(hoisting_move(shaper, 'pendulum', (s, duration))[1],
+                     hoisting_move(shaper, 'frequency', (s, duration))[1]) for s in starts]
+            ratios = [live / frozen for live, frozen in runs]
+            rows.append({'filter': shaper, 'hoist_s': duration, 'timings': len(runs),
+                         'live_wins': sum(r <= 1.0 for r in ratios),
+                         'median_ratio': float(np.median(ratios)),
+                         'worst_ratio': max(ratios),
+                         'mean_live': float(np.mean([live for live, _ in runs])),
+                         'mean_frozen': float(np.mean([frozen for _, frozen in runs]))})
+    return rows

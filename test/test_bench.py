@@ -22,8 +22,9 @@ def test_bench_quick_runs_every_part(tmp_path, domain):
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads((tmp_path / 'results.json').read_text())
     for part in ('tick_cost', 'offline', 'replay', 'swing', 'double_pendulum', 'hoisting',
-                 'latency', 'tick_to_publish', 'ei_family', 'moves', 'stop_prediction',
-                 'reliability', 'identify_speed', 'tracking', 'commissioned', 'long_bags'):
+                 'hoist_timing', 'latency', 'tick_to_publish', 'ei_family', 'moves',
+                 'stop_prediction', 'reliability', 'identify_speed', 'tracking', 'commissioned',
+                 'long_bags'):
         assert res[part]
     assert all(abs(r['command_error_mm']) < 1e-6 for r in res['stop_prediction'])
     assert res['reliability']['clock_jump']['stopped']
