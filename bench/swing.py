@@ -186,13 +186,16 @@ def hoisting_move(shaper: str, tuning: str, hoist: tuple[float, float], *,
     """0.8 m/s for an 8 m move of a bridge crane (planar) while the hoist shortens the cable
     9 m -> 4 m over ``hoist`` (start, duration) [s], in closed loop; ``tuning`` 'pendulum' retunes
     live from the plant's cable, 'frequency' keeps the kernel of 9 m.  Returns the trolley's
-    travel [m] and the residual swing [rad]."""
+    travel [m] and the residual swing [rad].  The hoist (passed through, not shaped) may move at
+    2 m/s and 2 m/s^2, so that every profile's 5 m are hoisted in its time; a run whose cable does
+    not end at 4 m is an error, not a row."""
     rate = 50.0
     plant = make_plant('bridge_crane', {'cable_length_m': 9.0, 'planar': True})
     cfg = SmootherConfig.from_mapping({
         'shaper': shaper, 'tuning': tuning, 'frequency_hz': pendulum_hz(length_m=9.0),
         'cable_length_m': 9.0, 'conserve_distance': conserve_distance,
-        'axes': ('linear.x',), 'rate_hz': rate, 'max_acceleration': (0.5,) * 6,
+        'axes': ('linear.x',), 'rate_hz': rate, 'max_velocity': (1.0, 1.0, 2.0, 1.0, 1.0, 1.0),
+        'max_acceleration': (0.5, 0.5, 2.0, 0.5, 0.5, 0.5),
         'min_length_m': 1.0, 'max_length_m': 12.0, 'length_timeout_s': 0.0})
     t = np.arange(int(70 * rate)) / rate
     cmd = np.zeros((t.size, 6))
@@ -201,6 +204,10 @@ def hoisting_move(shaper: str, tuning: str, hoist: tuple[float, float], *,
     cmd[(t >= start) & (t < start + duration), 2] = 5.0 / duration
     driver = Driver(cfg, plant=plant, plant_step_s=0.01)
     tr = run_commands(driver, cmd)
+    cable = plant.cable_length(tr.x[-1])
+    if cable is None or abs(cable - 4.0) > 0.01:
+        msg = f'hoist {hoist}: the cable ends at {cable} m, not 4 m'
+        raise RuntimeError(msg)
     m = move_metrics(tr.t, tr.command[:, 0], tr.t, tr.swing, operator_end_s=11.0)
     return float(driver.x[0]), m.residual_swing_rad
 
