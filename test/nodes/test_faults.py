@@ -120,8 +120,9 @@ def test_resuming_after_a_stall_restarts_from_zero(ros, procs):
     h.send(0.6, 3.0)
     assert h.x(h.out[-1]) > 0.3
     h.proc.send_signal(signal.SIGSTOP)
-    time.sleep(3.0)  # the stall itself: a wall-clock gap is what is under test
+    ros.spin_for(0.5)  # take in what the node sent before it stopped, so it is not counted after
     n = len(h.out)
+    time.sleep(2.5)  # the rest of the stall: a wall-clock gap is what is under test
     h.proc.send_signal(signal.SIGCONT)
     h.send(0.6, 1.0)
     x = h.xs()[n:]
