@@ -160,8 +160,7 @@ def main() -> None:
             'seconds': time.perf_counter() - started}
     results = {'meta': meta, 'tick_cost': cost, 'offline': offline, 'replay': rspeed,
                'swing': table, 'double_pendulum': dp, 'hoisting': hoist, 'hoist_timing': timing,
-               'latency': latency,
-               'tick_to_publish': tick_pub, 'ei_family': ei, 'moves': moves,
+               'latency': latency, 'tick_to_publish': tick_pub, 'ei_family': ei, 'moves': moves,
                'stop_prediction': stops, 'reliability': faults, 'identify_speed': ident_speed,
                'tracking': tracking, 'commissioned': commissioned, 'sweep': sweep,
                'long_bags': long_bags}

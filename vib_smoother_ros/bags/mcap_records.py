@@ -124,7 +124,8 @@ class ChunkedStorage:
         if index is None:
             index = self._index[cid] = []
         index += (timestamp, len(buf))
-        buf += _MESSAGE_RECORD.pack(OP_MESSAGE, 22 + len(data), cid, 0, timestamp, timestamp)
+        buf += _MESSAGE_RECORD.pack(OP_MESSAGE, MESSAGE.size + len(data), cid, 0, timestamp,
+                                    timestamp)
         buf += data
         if timestamp < self._t0:
             self._t0 = timestamp
@@ -140,7 +141,7 @@ class ChunkedStorage:
             return
         n = len(buf)
         start = fh.tell()
-        fh.write(RECORD.pack(OP_CHUNK, 28 + 4 + 8 + n)
+        fh.write(RECORD.pack(OP_CHUNK, CHUNK.size + U32.size + U64.size + n)  # header, '', length
                  + CHUNK.pack(self._t0, self._t1, n, zlib.crc32(buf)) + _string('') + U64.pack(n))
         fh.write(buf)
         end = fh.tell()
@@ -189,7 +190,8 @@ class ChunkedStorage:
         offsets_at = summary_at + len(summary)
         for op, group_at, length in groups:
             summary += _record(OP_SUMMARY_OFFSET, struct.pack('<BQQ', op, group_at, length))
-        summary += RECORD.pack(OP_FOOTER, 20) + U64.pack(summary_at) + U64.pack(offsets_at)
+        summary += (RECORD.pack(OP_FOOTER, 2 * U64.size + U32.size) + U64.pack(summary_at)
+                    + U64.pack(offsets_at))
         summary += U32.pack(zlib.crc32(summary)) + MAGIC
         fh.write(summary)
         fh.close()
