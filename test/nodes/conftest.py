@@ -44,6 +44,12 @@ class Processes:
     def log(self, name):
         return (self.tmp / f'{name}.log').read_text()
 
+    def dump_logs(self, lines=80):
+        """Print the tail of every process's log (shown with a failed test's report)."""
+        for f in sorted(self.tmp.glob('*.log')):
+            tail = f.read_text(errors='replace').splitlines()[-lines:]
+            print(f'----- {f.name} (last {len(tail)} lines) -----', *tail, sep='\n')
+
     def stop_all(self):
         """SIGINT; a node still running its shaped stop after 2 s gets the second SIGINT that
         ends it at once (the shaped stop on a signal has its own test); kill what is left."""
@@ -60,12 +66,25 @@ class Processes:
                 p.wait()
 
 
+CALL_FAILED = pytest.StashKey[bool]()
+
+
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item, call):
+    report = yield
+    if report.when == 'call':
+        item.stash[CALL_FAILED] = report.failed
+    return report
+
+
 @pytest.fixture
-def procs(ros_env, tmp_path):
-    """Node processes for this test."""
+def procs(ros_env, tmp_path, request):
+    """Node processes for this test; their logs are printed when the test fails."""
     ps = Processes(ros_env, tmp_path)
     yield ps
     ps.stop_all()
+    if request.node.stash.get(CALL_FAILED, False):
+        ps.dump_logs()
 
 
 class Ros:

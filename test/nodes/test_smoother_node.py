@@ -327,5 +327,8 @@ def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
         estop.publish(Bool(data=True))  # best effort: repeat until it lands
         return any(h.x(m) == 0.0 for m in h.out[before:])
 
-    ros.spin_until(stopped, 3.0, 'a zero output after a best-effort e-stop')
+    # wait_matched saw our writer match the node's reader; the node's reader matches our writer
+    # on its own, later, and a lost endpoint announcement is resent only seconds on (failed
+    # once in CI with 3 s): until then best-effort samples are dropped, so wait as discovery does
+    ros.spin_until(stopped, 10.0, 'a zero output after a best-effort e-stop')
     assert h.engine_value('latched') == 'true' or h.x(h.out[-1]) == 0.0

@@ -1,13 +1,19 @@
 """plant_node: a simulated crane, slung load or flexible link in place of the hardware.
 
 A lifecycle node (``autostart`` by default) that steps the chosen plant (parameter ``model``) at
-``rate_hz`` holding the latest ``cmd_vel_smoothed`` (remappable; TwistStamped with
-``use_stamped``) and publishes what :func:`vib_smoother_ros.messages.plant_messages` builds:
+``rate_hz`` driven by ``cmd_vel_smoothed`` (remappable; TwistStamped with ``use_stamped``)
+and publishes what :func:`vib_smoother_ros.messages.plant_messages` builds:
 ``joint_states`` (joint positions in ``position``, their rates in ``velocity``), ``cable_length``
 (sensor-data QoS, as an encoder) and ``payload_pose``; with ``publish_clock``, ``/clock`` with
 the simulated time.  With ``real_time`` (default) each step integrates the wall time elapsed
 since the last one, so a late timer under load delays the samples but never slows the physics;
-the late ticks are counted and reported in its diagnostics.  Like a real drive, the plant stops
+the late ticks are counted and reported in its diagnostics.  Each command then acts from the
+moment it arrived, as a drive acts on a setpoint when it gets it: the step is split at the
+arrivals.  Holding the latest command over the whole step instead would delay each one by
+0-1 period depending on how the smoother's timer and the plant's fall against each other, a
+jitter of the simulator's own making (it left 0.1-0.8 % of an unshaped move's swing after a
+shaped one, against 0.05 % with exact timing).  Without ``real_time`` the latest command is held
+over each step of one period.  Like a real drive, the plant stops
 (through its own deceleration) when no command has come for ``command_timeout_s``.
 
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
@@ -53,6 +59,8 @@ from vib_smoother_ros.types import NS_PER_S
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
+    from vib_smoother_ros.types import FloatArray
+
 MAX_STEP_PERIODS: Final = 10  # a longer gap integrates at most this many periods (a stall)
 
 
@@ -83,6 +91,7 @@ class PlantNode(LifecycleNode):
         self._stamped = self._settings.use_stamped
         self._x = self._plant.initial_state()
         self._cmd = np.zeros(6)
+        self._arrived: list[tuple[int, FloatArray]] = []  # (arrival [ns], command) since a step
         self._t = 0.0
         self._last_cmd_ns: int | None = None
         self._last_tick_ns: int | None = None
@@ -146,8 +155,10 @@ class PlantNode(LifecycleNode):
         except codec.DecodeError:
             return
         if all(np.isfinite(vec)):
-            self._cmd = np.asarray(vec)
             self._last_cmd_ns = self.get_clock().now().nanoseconds
+            if self._timer is None:  # inactive: not stepping, only the latest counts
+                self._arrived.clear()
+            self._arrived.append((self._last_cmd_ns, np.asarray(vec)))
 
     def _on_tick(self) -> None:
         period = 1.0 / self._settings.rate_hz
@@ -163,13 +174,24 @@ class PlantNode(LifecycleNode):
         timeout = self._settings.command_timeout_s * NS_PER_S
         if self._last_cmd_ns is not None and now - self._last_cmd_ns > timeout:
             self._cmd = np.zeros(6)  # the smoother went silent: a real drive would stop
-        if dt > 0.0:
-            self._x = step(self._plant, self._t, self._x, self._cmd, dt)
-            self._t += dt
+        start = now - round(dt * NS_PER_S)
+        for arrived, cmd in self._arrived:  # each command from its arrival (module docstring)
+            if self._settings.real_time and arrived > start:
+                self._advance((min(arrived, now) - start) / NS_PER_S)
+                start = min(arrived, now)
+            self._cmd = cmd
+        self._arrived.clear()
+        self._advance((now - start) / NS_PER_S)
         for topic, _, _, data in messages.plant_messages(self._plant, self._x, self._cmd, now):
             self._pubs[topic].publish(data)
         if self._clock_pub is not None:
             self._clock_pub.publish(codec.clock(round(self._t * NS_PER_S)))
+
+    def _advance(self, dt: float) -> None:
+        """Integrate ``dt`` [s] holding the current command."""
+        if dt > 0.0:
+            self._x = step(self._plant, self._t, self._x, self._cmd, dt)
+            self._t += dt
 
     def _on_diagnostics(self) -> None:
         late = self._late / self._ticks if self._ticks else 0.0
