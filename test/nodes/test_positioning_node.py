@@ -63,26 +63,39 @@ def test_stop_distance_predicts_the_travel_after_release(ros, procs):
     assert travelled == pytest.approx(predicted, abs=0.05 + 0.02 * predicted)
 
 
+def move_and_settle(ros, pair, distance):
+    """move_by ``distance`` on linear.x; returns (travelled, largest swing after the command
+    ended, over more than two periods: 2.8 s at 2 m)."""
+    start = pair.trolley()
+    pair.move_by.publish(JointState(name=['linear.x'], position=[distance]))
+    n = len(pair.js)
+    ros.spin_until(lambda: len(pair.js) > n + 100 and abs(pair.out[-1].linear.x) > 0.0, 10.0,
+                   'the move to start')
+    ros.spin_until(lambda: pair.out[-1].linear.x == 0.0, 30.0, 'the move to end')
+    end = len(pair.js)
+    ros.spin_for(7.0)
+    return pair.trolley() - start, pair.swing_after(end)
+
+
 @pytest.mark.ros
 @pytest.mark.serial  # live timing: ticks late under the parallel suite's load distort it
 def test_move_by_ends_within_a_centimetre_without_swing(ros, procs):
     """move_by 3 m on plant_node: the trolley ends within 1 cm of the target, and the residual
-    swing is at most 1 % of an unshaped move of the same distance (bypass)."""
-    shaped = Pair(ros, procs, 'shaped')
+    swing is at most 1 % of an unshaped move of the same distance (bypass).
+
+    The unshaped move runs first and its processes are stopped before the shaped pair starts:
+    five busy processes on two cores made the shaped pair's timers late, and the jitter of the
+    samples, not the shaping, set the residual (0.5-1.9 % against 0.05 % offline).
+    """
     raw = Pair(ros, procs, 'raw', '-p', 'mode:=bypass')
-    starts = [shaped.trolley(), raw.trolley()]
-    for p in (shaped, raw):
-        p.move_by.publish(JointState(name=['linear.x'], position=[3.0]))
-    ros.spin_for(4.0)
-    n = [len(shaped.js), len(raw.js)]
-    ros.spin_until(lambda: abs(shaped.out[-1].linear.x) == 0.0 and len(shaped.js) > n[0] + 300,
-                   30.0, 'the shaped move to end')
-    end = [len(shaped.js), len(raw.js)]  # both moves have ended (the raw one long before)
-    ros.spin_for(7.0)  # over two periods (2.8 s at 2 m): each amplitude is seen whole
-    assert shaped.trolley() - starts[0] == pytest.approx(3.0, abs=0.01)
-    assert raw.trolley() - starts[1] == pytest.approx(3.0, abs=0.01)
-    assert shaped.swing_after(end[0]) <= 0.01 * raw.swing_after(end[1])
-    assert raw.swing_after(end[1]) > 0.01
+    raw_travel, raw_swing = move_and_settle(ros, raw, 3.0)
+    procs.stop_all()
+    shaped = Pair(ros, procs, 'shaped')
+    travel, swing = move_and_settle(ros, shaped, 3.0)
+    assert raw_travel == pytest.approx(3.0, abs=0.01)
+    assert travel == pytest.approx(3.0, abs=0.01)
+    assert raw_swing > 0.01
+    assert swing <= 0.01 * raw_swing
 
 
 @pytest.mark.ros

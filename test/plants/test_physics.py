@@ -6,12 +6,13 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
 from test.plants.reference import dop853_error, rk4_step
 from vib_smoother_ros.plants.base import modes, swing_of
 from vib_smoother_ros.plants.registry import PLANTS, make_plant
-from vib_smoother_ros.plants.simulate import simulate, step
+from vib_smoother_ros.plants.simulate import simulate, step, step_through
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz, pendulum_hz, slung_load_hz
 from vib_smoother_ros.types import G
 
@@ -52,6 +53,30 @@ def test_rk4_matches_solve_ivp_over_60_s_of_motion():
     tr, err = dop853_error(plant, cmd, rate, plant.swing_angles)
     assert err < 1e-4
     assert tr.swing.max() > 0.05  # it really moved
+
+
+def test_step_through_acts_on_each_command_from_its_arrival():
+    """step_through, against DOP853 over the same piecewise-constant command: commands arriving
+    inside the step act from their offsets on, one before the step from its start, one after it
+    from its end (held into the next step), and the command in force at the end is returned."""
+    plant = make_plant('bridge_crane', {'cable_length_m': 2.0, 'planar': True})
+    x0 = plant.initial_state()
+    dt = 0.05
+    cmds = [np.array([v, 0, 0, 0, 0, 0], dtype=float) for v in (0.9, -0.4, 0.7, 0.2, 0.5)]
+    held = np.array([0.3, 0, 0, 0, 0, 0], dtype=float)
+    arrivals = [(-0.01, cmds[0]), (0.013, cmds[1]), (0.021, cmds[2]), (0.044, cmds[3]),
+                (0.08, cmds[4])]
+    pieces = [(0.0, 0.013, cmds[0]), (0.013, 0.021, cmds[1]), (0.021, 0.044, cmds[2]),
+              (0.044, dt, cmds[3])]
+    y = x0
+    for a, b, c in pieces:
+        y = solve_ivp(lambda tt, xx, c=c: plant.rhs(tt, xx, c), (a, b), y, method='DOP853',
+                      rtol=1e-11, atol=1e-13).y[:, -1]
+    x, end = step_through(plant, 0.0, x0, held, dt, arrivals)
+    assert_allclose(x, y, atol=1e-7)
+    assert end is cmds[4]
+    held_all, _ = step_through(plant, 0.0, x0, cmds[3], dt, [])
+    assert np.abs(x - held_all).max() > 1e-4  # holding one command over the step is different
 
 
 GUST = {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05}

@@ -7,14 +7,18 @@ and publishes what :func:`vib_smoother_ros.messages.plant_messages` builds:
 (sensor-data QoS, as an encoder) and ``payload_pose``; with ``publish_clock``, ``/clock`` with
 the simulated time.  With ``real_time`` (default) each step integrates the wall time elapsed
 since the last one, so a late timer under load delays the samples but never slows the physics;
-the late ticks are counted and reported in its diagnostics.  Each command then acts from the
-moment it arrived, as a drive acts on a setpoint when it gets it: the step is split at the
-arrivals.  Holding the latest command over the whole step instead would delay each one by
-0-1 period depending on how the smoother's timer and the plant's fall against each other, a
-jitter of the simulator's own making (it left 0.1-0.8 % of an unshaped move's swing after a
-shaped one, against 0.05 % with exact timing).  Without ``real_time`` the latest command is held
-over each step of one period.  Like a real drive, the plant stops
+the late ticks are counted and reported in its diagnostics.  Like a real drive, the plant stops
 (through its own deceleration) when no command has come for ``command_timeout_s``.
+
+Each command acts from the moment its callback ran, as a drive acts on a setpoint when it gets
+it: the step is split at the arrivals (:func:`~vib_smoother_ros.plants.simulate.step_through`).
+Holding the latest command over the whole step instead delayed each one by 0-1 period as the
+smoother's timer and the plant's fell against each other, a jitter of the simulator's own making
+(it left 0.1-0.8 % of an unshaped move's swing after a shaped one on a quiet machine, against
+0.05 % with exact timing).  The middleware's own receipt time would be better still, but it
+comes in the message info, which Jazzy's EventsExecutor cannot deliver, and the
+SingleThreadedExecutor that can costs this node twice the CPU.  Without ``real_time`` the latest
+command is held over each step of one period.
 
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
 """
@@ -53,7 +57,7 @@ from vib_smoother_ros.plants.settings import (
     PlantNodeSettings,
     plant_from_files,
 )
-from vib_smoother_ros.plants.simulate import step
+from vib_smoother_ros.plants.simulate import step_through
 from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
@@ -174,24 +178,16 @@ class PlantNode(LifecycleNode):
         timeout = self._settings.command_timeout_s * NS_PER_S
         if self._last_cmd_ns is not None and now - self._last_cmd_ns > timeout:
             self._cmd = np.zeros(6)  # the smoother went silent: a real drive would stop
-        start = now - round(dt * NS_PER_S)
-        for arrived, cmd in self._arrived:  # each command from its arrival (module docstring)
-            if self._settings.real_time and arrived > start:
-                self._advance((min(arrived, now) - start) / NS_PER_S)
-                start = min(arrived, now)
-            self._cmd = cmd
+        start = now - round(dt * NS_PER_S)  # each command from its arrival (module docstring)
+        arrivals = [((a - start) / NS_PER_S if self._settings.real_time else 0.0, c)
+                    for a, c in self._arrived]
         self._arrived.clear()
-        self._advance((now - start) / NS_PER_S)
+        self._x, self._cmd = step_through(self._plant, self._t, self._x, self._cmd, dt, arrivals)
+        self._t += dt
         for topic, _, _, data in messages.plant_messages(self._plant, self._x, self._cmd, now):
             self._pubs[topic].publish(data)
         if self._clock_pub is not None:
             self._clock_pub.publish(codec.clock(round(self._t * NS_PER_S)))
-
-    def _advance(self, dt: float) -> None:
-        """Integrate ``dt`` [s] holding the current command."""
-        if dt > 0.0:
-            self._x = step(self._plant, self._t, self._x, self._cmd, dt)
-            self._t += dt
 
     def _on_diagnostics(self) -> None:
         late = self._late / self._ticks if self._ticks else 0.0

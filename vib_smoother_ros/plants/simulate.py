@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from vib_smoother_ros.plants.base import Plant
     from vib_smoother_ros.types import FloatArray
 
@@ -46,6 +48,23 @@ def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, 
     h = dt / n
     return advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
                    plant.kernel, h, n)
+
+
+def step_through(plant: Plant, t: float, x: FloatArray, held: FloatArray, dt: float,
+                 arrivals: Sequence[tuple[float, FloatArray]]) -> tuple[FloatArray, FloatArray]:
+    """Advance the plant by ``dt`` [s] from ``held``, each command of ``arrivals`` acting from its
+    offset [s] into the step on (offsets in order; those at or before 0 act from the start, those
+    past ``dt`` from its end), as a drive acts on a setpoint the moment it gets it.
+
+    Returns the state at ``t + dt`` and the command in force at the end.
+    """
+    done = 0.0
+    for offset, command in arrivals:
+        at = min(max(offset, done), dt)
+        x = step(plant, t + done, x, held, at - done) if at > done else x
+        done, held = at, command
+    x = step(plant, t + done, x, held, dt - done) if dt > done else x
+    return x, held
 
 
 def simulate(plant: Plant, commands: FloatArray, rate_hz: float,
