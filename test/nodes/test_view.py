@@ -73,32 +73,54 @@ def resolve(type_name, field, msg):
     return msg
 
 
+UNKNOWN_CHANNEL = re.compile(r'Unknown channel ID: (\d+)')  # the status foxglove-sdk 0.30 sends
+
+
+async def _subscribe(ws, subs):
+    await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+        {'id': i, 'channelId': c['id']} for i, c in subs.items()]}))
+
+
 async def foxglove_session(port, want, *, count=3, timeout=30.0):
     """Connect, collect advertised channels until every topic of ``want`` is there, subscribe
     to them and gather ``count`` binary messages each.  Returns (subprotocol, channels by
     topic, {topic: [payload]})."""
     from websockets.asyncio.client import connect
+    from websockets.exceptions import ConnectionClosed
 
     channels, got = {}, {}
-    async with asyncio.timeout(timeout), connect(f'ws://127.0.0.1:{port}', subprotocols=PROTOCOLS,
-                                                 max_size=None) as ws:
-        info = json.loads(await ws.recv())
-        assert info['op'] == 'serverInfo'
-        while not want <= set(channels):
-            m = await ws.recv()
-            if isinstance(m, str) and json.loads(m)['op'] == 'advertise':
-                channels.update({c['topic']: c for c in json.loads(m)['channels']})
-        subs = {i: channels[t] for i, t in enumerate(sorted(want))}
-        await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-            {'id': i, 'channelId': c['id']} for i, c in subs.items()]}))
-        while any(len(got.get(c['topic'], [])) < count for c in subs.values()):
-            frame = await ws.recv()
-            if isinstance(frame, bytes) and frame[0] == 0x01:  # Message Data
-                sub_id, _log_time = struct.unpack_from('<IQ', frame, 1)
-                got.setdefault(subs[sub_id]['topic'], []).append(frame[13:])
-            elif isinstance(frame, str) and json.loads(frame)['op'] == 'advertise':
-                channels.update({c['topic']: c for c in json.loads(frame)['channels']})
-        return ws.subprotocol, channels, got
+    try:
+        async with asyncio.timeout(timeout), connect(f'ws://127.0.0.1:{port}',
+                                                     subprotocols=PROTOCOLS, max_size=None) as ws:
+            info = json.loads(await ws.recv())
+            assert info['op'] == 'serverInfo'
+            while not want <= set(channels):
+                m = await ws.recv()
+                if isinstance(m, str) and json.loads(m)['op'] == 'advertise':
+                    channels.update({c['topic']: c for c in json.loads(m)['channels']})
+            subs = {i: channels[t] for i, t in enumerate(sorted(want))}
+            await _subscribe(ws, subs)
+            while any(len(got.get(c['topic'], [])) < count for c in subs.values()):
+                frame = await ws.recv()
+                if isinstance(frame, bytes) and frame[0] == 0x01:  # Message Data
+                    sub_id, _log_time = struct.unpack_from('<IQ', frame, 1)
+                    got.setdefault(subs[sub_id]['topic'], []).append(frame[13:])
+                elif isinstance(frame, str):
+                    op = json.loads(frame)
+                    if op['op'] == 'advertise':
+                        channels.update({c['topic']: c for c in op['channels']})
+                    elif op['op'] == 'status' and (m := UNKNOWN_CHANNEL.search(op['message'])):
+                        # foxglove-sdk 0.30 can refuse a subscription sent right after the
+                        # channel's advertisement (one demo run in three to eight): ask again
+                        await asyncio.sleep(0.1)
+                        await _subscribe(ws, {i: c for i, c in subs.items()
+                                              if c['id'] == int(m.group(1))})
+            return ws.subprotocol, channels, got
+    except (TimeoutError, ConnectionClosed) as err:  # out of time, or the server went away
+        short = sorted(t for t in want if len(got.get(t, [])) < count)
+        raise AssertionError(f'{type(err).__name__}: no {count} message(s) on: '
+                             f'{", ".join(short)} (advertised: {", ".join(sorted(channels))}; '
+                             f'received on: {", ".join(sorted(got))})') from None
 
 
 def start_view(env, tmp_path, *args):
