@@ -92,9 +92,17 @@ def test_live_recording_matches_offline_replay_within_a_tick(procs, ros_env, tmp
     offline = tmp_path / 'offline'
     replay(bag, cfg, offline)
 
+    played = np.array([m.stamp_ns for m in read_messages(bag, ['/cmd_vel'])])
+
     def series(path):
+        """Output times on the bag's clock: the recording's /cmd_vel stamps against the bag's,
+        by their median offset (the first alone can be late: a sample sent before the
+        recorder's reader matched comes again 50 ms on, which once shifted the series by five
+        ticks and failed the test)."""
         msgs = read_messages(path)
-        t0 = next(m.stamp_ns for m in msgs if m.topic == '/cmd_vel')
+        got = np.array([m.stamp_ns for m in msgs if m.topic == '/cmd_vel'])
+        assert got.size == played.size
+        t0 = np.median(got - played) + played[0]
         out = [(m.stamp_ns - t0, codec.read_twist(m.data)[0]) for m in msgs
                if m.topic == '/cmd_vel_smoothed']
         return np.array([o[0] for o in out]) / 1e9, np.array([o[1] for o in out])
