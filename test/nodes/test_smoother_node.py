@@ -332,3 +332,25 @@ def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
     # once in CI with 3 s): until then best-effort samples are dropped, so wait as discovery does
     ros.spin_until(stopped, 10.0, 'a zero output after a best-effort e-stop')
     assert h.engine_value('latched') == 'true' or h.x(h.out[-1]) == 0.0
+
+
+@pytest.mark.ros
+def test_an_estop_latched_before_the_node_starts_holds_it_at_zero(ros, procs):
+    """A transient-local e-stop engaged before smoother_node starts is the first thing it hears:
+    it never moves on commands (the e-stop topic's latched state reaches a late joiner)."""
+    estop = ros.node.create_publisher(Bool, 'estop', ESTOP)
+    estop.publish(Bool(data=True))
+    procs.start('smoother_node', *ros_args(BASE), name='smoother')
+    out = []
+    ros.node.create_subscription(Twist, 'cmd_vel_smoothed', out.append, RELIABLE)
+    cmd = ros.node.create_publisher(Twist, 'cmd_vel', 10)
+    ros.wait_matched(cmd)
+    ros.spin_until(lambda: 'e-stop: output zeroed' in procs.log('smoother'), 10.0,
+                   'the latched e-stop to be heard')
+    m = Twist()
+    m.linear.x = 0.5
+    for _ in range(100):
+        cmd.publish(m)
+        ros.spin_for(0.02)
+    assert len(out) > 50
+    assert all(o.linear.x == 0.0 for o in out)
