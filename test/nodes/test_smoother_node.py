@@ -327,10 +327,8 @@ def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
         estop.publish(Bool(data=True))  # best effort: repeat until it lands
         return any(h.x(m) == 0.0 for m in h.out[before:])
 
-    # wait_matched saw our writer match the node's reader; the node's reader matches our writer
-    # on its own, later, and a lost endpoint announcement is resent only seconds on (failed
-    # once in CI with 3 s): until then best-effort samples are dropped, so wait as discovery does
-    ros.spin_until(stopped, 10.0, 'a zero output after a best-effort e-stop')
+    ros.spin_until(stopped, 3.0, 'a zero output after a best-effort e-stop')
+    assert h.proc.poll() is None  # it failed in CI when the node had died (test below)
     assert h.engine_value('latched') == 'true' or h.x(h.out[-1]) == 0.0
 
 
@@ -354,3 +352,25 @@ def test_an_estop_latched_before_the_node_starts_holds_it_at_zero(ros, procs):
         ros.spin_for(0.02)
     assert len(out) > 50
     assert all(o.linear.x == 0.0 for o in out)
+
+
+@pytest.mark.ros
+def test_estop_publishers_coming_and_going_never_end_the_node(ros, procs):
+    """Best-effort e-stop publishers appear and vanish beside a latched one, so the adaptive
+    subscription is destroyed and made again each time, while QoS events may still be queued
+    for it: the node stays up and still obeys the e-stop (it once died with InvalidHandle)."""
+    h = Harness(ros, procs, {})
+    any_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.VOLATILE)
+    for _ in range(15):
+        pub = ros.node.create_publisher(Bool, 'estop', any_qos)
+        ros.wait_matched(pub)
+        ros.spin_for(0.1)
+        ros.node.destroy_publisher(pub)
+        ros.spin_for(0.1)
+    assert h.proc.poll() is None, procs.log('smoother')
+    h.send(0.5, 1.0)
+    before = len(h.out)
+    h.estop.publish(Bool(data=True))
+    ros.spin_until(lambda: any(h.x(m) == 0.0 for m in h.out[before:]), 10.0, 'a zero output')
+    assert h.proc.poll() is None

@@ -166,8 +166,12 @@ class AdaptiveSubscription:
         if wanted is not None:
             qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                              reliability=wanted[0], durability=wanted[1])
-            self.sub = self.node.create_subscription(self.msg_type, self.topic, self.callback,
-                                                     qos, raw=True)
+            # no event handlers: a QoS event still queued for this subscription when a later
+            # update destroys it made the EventsExecutor take it from a destroyed handle and
+            # end the node (InvalidHandle, seen in CI when a best-effort e-stop publisher came)
+            self.sub = self.node.create_subscription(
+                self.msg_type, self.topic, self.callback, qos, raw=True,
+                event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
     def destroy(self) -> None:
         """Destroy both subscriptions."""
