@@ -82,7 +82,10 @@ def _residual(plant_name: str, params: dict[str, object], cfg: dict[str, object]
 def commissioned(quick: bool) -> list[dict[str, object]]:
     """ZV and MZV tuned by identify (pendulum law, identified offset) against the unshaped
     residual, and against the same shapers told no offset: a full-speed move at the design
-    length, and the hoisting move of section 1 (9 m -> 4 m during travel)."""
+    length, and the hoisting move of section 1 (9 m -> 4 m during travel).  The commissioned
+    configuration names the hoist (``hoist_axis``) with a look-ahead that covers these short
+    kernels (``hoist_horizon_s`` 10 s, docs/theory.md 4.6); "no look-ahead" is the same without
+    it."""
     rate = 50.0
     rows: list[dict[str, object]] = []
     cranes = list(CRANES.items())[:1] if quick else CRANES.items()
@@ -93,15 +96,15 @@ def commissioned(quick: bool) -> list[dict[str, object]]:
         offset = ident.rigging_offset_m or 0.0
         base = {'tuning': 'pendulum', 'axes': ['linear.x'], 'rate_hz': rate,
                 'max_acceleration': [0.5] * 6, 'length_timeout_s': 0.0, 'min_length_m': 1.0,
-                'max_length_m': 20.0, 'cable_length_m': params['cable_length_m']}
-        moves = {'full speed': (params, full_speed_move(0, 1.0, 10.0, 30.0, rate))}
-        if plant == 'bridge_crane':
-            t = np.arange(int(70 * rate)) / rate
-            hoist = np.zeros((t.size, 6))
-            hoist[(t >= 1.0) & (t < 11.0), 0] = 0.8
-            start, duration = HOIST_PROFILES['whole move']
-            hoist[(t >= start) & (t < start + duration), 2] = 5.0 / duration
-            moves['hoisting 9 -> 4 m'] = ({**params, 'cable_length_m': 9.0}, hoist)
+                'max_length_m': 20.0, 'cable_length_m': params['cable_length_m'],
+                'hoist_axis': 'linear.z', 'hoist_horizon_s': 10.0}
+        t = np.arange(int(70 * rate)) / rate
+        hoist = np.zeros((t.size, 6))
+        hoist[(t >= 1.0) & (t < 11.0), 0] = 0.8
+        start, duration = HOIST_PROFILES['whole move']
+        hoist[(t >= start) & (t < start + duration), 2] = 5.0 / duration
+        moves = {'full speed': (params, full_speed_move(0, 1.0, 10.0, 30.0, rate)),
+                 'hoisting 9 -> 4 m': ({**params, 'cable_length_m': 9.0}, hoist)}
         for move, (p, cmd) in moves.items():
             cfg = {**base, 'cable_length_m': p['cable_length_m']}
             raw = _residual(plant, p, {**cfg, 'shaper': 'none'}, cmd, rate)
@@ -109,9 +112,13 @@ def commissioned(quick: bool) -> list[dict[str, object]]:
                 tuned = _residual(plant, p, {**cfg, 'shaper': shaper, 'rigging_offset_m': offset},
                                   cmd, rate)
                 naive = _residual(plant, p, {**cfg, 'shaper': shaper}, cmd, rate)
+                blind = _residual(plant, p, {**cfg, 'shaper': shaper, 'rigging_offset_m': offset,
+                                             'hoist_axis': ''}, cmd, rate)
                 rows.append({'case': label, 'move': move, 'shaper': shaper,
                              'identified_offset_m': offset, 'true_offset_m': params['hook_offset_m'],
                              'unshaped': raw, 'commissioned': tuned, 'no_offset': naive,
+                             'no_look_ahead': blind,
                              'commissioned_share': 1.0 - reduction(raw, tuned),
+                             'no_look_ahead_share': 1.0 - reduction(raw, blind),
                              'no_offset_share': 1.0 - reduction(raw, naive)})
     return rows

@@ -186,24 +186,33 @@ def main() -> None:
     lines += ['', '### Hoisting during travel: distance kept, live retune against a frozen kernel',
               '', 'Bridge crane (planar), 0.8 m/s for an 8 m move while the hoist shortens the '
               'cable 9 m -> 4 m; live = retuned from the plant\'s cable with conserve_distance, '
-              'uncorrected = retuned without it, frozen = the kernel of 9 m throughout.', '',
-              '| filter | hoist | commanded [m] | live [m] | uncorrected [m] | frozen [m] | '
-              'residual live [rad] | uncorrected [rad] | frozen [rad] | live / frozen |',
-              '|---|---|---|---|---|---|---|---|---|---|']
+              'uncorrected = retuned without it, look-ahead = live with hoist_axis linear.z '
+              '(hoist_horizon_s 2 s, docs/theory.md 4.6), frozen = the kernel of 9 m '
+              'throughout.', '',
+              '| filter | hoist | commanded [m] | live [m] | uncorrected [m] | look-ahead [m] | '
+              'frozen [m] | residual live [rad] | uncorrected [rad] | look-ahead [rad] | '
+              'frozen [rad] | live / frozen | look-ahead / frozen |',
+              '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     lines += [f'| {r["filter"]} | {r["hoist"]} | {r["commanded_m"]:g} | {r["live_m"]:.4f} | '
-              f'{r["uncorrected_m"]:.4f} | {r["frozen_m"]:.4f} | {_f(r["live"])} | '
-              f'{_f(r["uncorrected"])} | {_f(r["frozen"])} | {_f(r["ratio"], ".2f")} |'
-              for r in hoist]
+              f'{r["uncorrected_m"]:.4f} | {r["look_ahead_m"]:.4f} | {r["frozen_m"]:.4f} | '
+              f'{_f(r["live"])} | {_f(r["uncorrected"])} | {_f(r["look_ahead"])} | '
+              f'{_f(r["frozen"])} | {_f(r["ratio"], ".2f")} | '
+              f'{_f(r["look_ahead_ratio"], ".2f")} |' for r in hoist]
     lines += ['', '### Hoisting: live against frozen over the hoist\'s timing', '',
               'The same move with the 9 m -> 4 m hoist in 5 s or 2.5 s, starting at each of '
               f'{", ".join(f"{s:g}" for s in swing.HOIST_STARTS_S)} s (the move accelerates at '
               '1-2.6 s and stops from 11 s): in how many the live residual is no larger than the '
-              'frozen kernel\'s, the median and worst ratio, and the mean residuals.', '',
+              'frozen kernel\'s, the median and worst ratio, and the mean residuals; live, and '
+              'with the look-ahead (2 s).', '',
               '| filter | hoist [s] | live no larger | median live / frozen | worst | '
-              'mean live [rad] | mean frozen [rad] |', '|---|---|---|---|---|---|---|']
+              'look-ahead no larger | median look-ahead / frozen | worst | mean live [rad] | '
+              'mean look-ahead [rad] | mean frozen [rad] |',
+              '|---|---|---|---|---|---|---|---|---|---|---|']
     lines += [f'| {r["filter"]} | {r["hoist_s"]:g} | {r["live_wins"]} of {r["timings"]} | '
-              f'{r["median_ratio"]:.2f} | {r["worst_ratio"]:.2f} | {_f(r["mean_live"])} | '
-              f'{_f(r["mean_frozen"])} |' for r in timing]
+              f'{r["median_ratio"]:.2f} | {r["worst_ratio"]:.2f} | '
+              f'{r["look_ahead_wins"]} of {r["timings"]} | {r["look_ahead_median"]:.2f} | '
+              f'{r["look_ahead_worst"]:.2f} | {_f(r["mean_live"])} | '
+              f'{_f(r["mean_look_ahead"])} | {_f(r["mean_frozen"])} |' for r in timing]
     lines += ['', '### EI family against the curve fits', '',
               'Peak V over the 5 % band of each reference fit (Klipper\'s tables; Huang\'s printed '
               'EI fit), the fit\'s own peak there and the design\'s.', '',
@@ -229,14 +238,17 @@ def main() -> None:
     lines += ['', '### Commissioned: short shapers tuned by identify', '',
               'identify on a simulated commissioning recording (two cable lengths, 0.005 rad '
               'swing noise, the hook offset hidden), then ZV and MZV with tuning pendulum and the '
-              'identified rigging_offset_m, against unshaped and against the same shapers told no '
-              'offset; share = residual / unshaped residual.', '',
+              'identified rigging_offset_m and the hoist named (hoist_axis linear.z, '
+              'hoist_horizon_s 10 s), against unshaped, against the same shapers told no offset, '
+              'and against them without the look-ahead; share = residual / unshaped residual.', '',
               '| case | move | shaper | offset found / true [m] | unshaped [rad] | commissioned '
-              '[rad] | share | no offset [rad] | share |', '|---|---|---|---|---|---|---|---|---|']
+              '[rad] | share | no offset [rad] | share | no look-ahead [rad] | share |',
+              '|---|---|---|---|---|---|---|---|---|---|---|']
     lines += [f'| {r["case"]} | {r["move"]} | {r["shaper"]} | {r["identified_offset_m"]:.3f} / '
               f'{r["true_offset_m"]:g} | {_f(r["unshaped"])} | {_f(r["commissioned"], ".5f")} | '
               f'{100 * r["commissioned_share"]:.2f} % | {_f(r["no_offset"], ".5f")} | '
-              f'{100 * r["no_offset_share"]:.2f} % |' for r in commissioned]
+              f'{100 * r["no_offset_share"]:.2f} % | {_f(r["no_look_ahead"], ".5f")} | '
+              f'{100 * r["no_look_ahead_share"]:.2f} % |' for r in commissioned]
     lines += ['', f'identify on {ident_speed["bag_hours"]:.2f} h of bag: '
               f'{ident_speed["wall_s"]:.1f} s ({ident_speed["segments"]} segments).', '',
               'Live tracker (tuning: measured), 0.05 rad of free swing with 0.005 rad rms noise: '

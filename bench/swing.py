@@ -182,18 +182,19 @@ HOIST_PROFILES = {'whole move': (1.0, 10.0), 'early': (2.0, 5.0), 'late': (6.0, 
 
 
 def hoisting_move(shaper: str, tuning: str, hoist: tuple[float, float], *,
-                  conserve_distance: bool = True) -> tuple[float, float]:
+                  conserve_distance: bool = True, hoist_axis: str = '') -> tuple[float, float]:
     """0.8 m/s for an 8 m move of a bridge crane (planar) while the hoist shortens the cable
     9 m -> 4 m over ``hoist`` (start, duration) [s], in closed loop; ``tuning`` 'pendulum' retunes
-    live from the plant's cable, 'frequency' keeps the kernel of 9 m.  Returns the trolley's
-    travel [m] and the residual swing [rad].  The hoist (passed through, not shaped) may move at
+    live from the plant's cable, 'frequency' keeps the kernel of 9 m; ``hoist_axis`` 'linear.z'
+    adds the look-ahead (default horizon).  Returns the trolley's travel [m] and the residual
+    swing [rad].  The hoist (passed through, not shaped) may move at
     2 m/s and 2 m/s^2, so that every profile's 5 m are hoisted in its time; a run whose cable does
     not end at 4 m is an error, not a row."""
     rate = 50.0
     plant = make_plant('bridge_crane', {'cable_length_m': 9.0, 'planar': True})
     cfg = SmootherConfig.from_mapping({
         'shaper': shaper, 'tuning': tuning, 'frequency_hz': pendulum_hz(length_m=9.0),
-        'cable_length_m': 9.0, 'conserve_distance': conserve_distance,
+        'cable_length_m': 9.0, 'conserve_distance': conserve_distance, 'hoist_axis': hoist_axis,
         'axes': ('linear.x',), 'rate_hz': rate, 'max_velocity': (1.0, 1.0, 2.0, 1.0, 1.0, 1.0),
         'max_acceleration': (0.5, 0.5, 2.0, 0.5, 0.5, 0.5),
         'min_length_m': 1.0, 'max_length_m': 12.0, 'length_timeout_s': 0.0})
@@ -214,7 +215,8 @@ def hoisting_move(shaper: str, tuning: str, hoist: tuple[float, float], *,
 
 def hoisting(quick: bool = False) -> list[dict[str, object]]:
     """Per shaper and hoist profile: distance commanded (8 m) against travelled, live (distance
-    kept, and without the correction) against frozen, and the residual swings."""
+    kept, and without the correction) and with the look-ahead against frozen, and the residual
+    swings."""
     shapers = ['two-piece'] if quick else [d.name for d in SHAPERS if d.family != 'none']
     profiles = list(HOIST_PROFILES.items())[:1] if quick else HOIST_PROFILES.items()
     rows = []
@@ -222,11 +224,14 @@ def hoisting(quick: bool = False) -> list[dict[str, object]]:
         for label, hoist in profiles:
             x_live, live = hoisting_move(shaper, 'pendulum', hoist)
             x_plain, plain = hoisting_move(shaper, 'pendulum', hoist, conserve_distance=False)
+            x_ahead, ahead = hoisting_move(shaper, 'pendulum', hoist, hoist_axis='linear.z')
             x_frozen, frozen = hoisting_move(shaper, 'frequency', hoist)
             rows.append({'filter': shaper, 'hoist': label, 'commanded_m': 8.0,
-                         'live_m': x_live, 'uncorrected_m': x_plain, 'frozen_m': x_frozen,
-                         'live': live, 'uncorrected': plain, 'frozen': frozen,
-                         'ratio': live / frozen if frozen > 0 else float('nan')})
+                         'live_m': x_live, 'uncorrected_m': x_plain, 'look_ahead_m': x_ahead,
+                         'frozen_m': x_frozen, 'live': live, 'uncorrected': plain,
+                         'look_ahead': ahead, 'frozen': frozen,
+                         'ratio': live / frozen if frozen > 0 else float('nan'),
+                         'look_ahead_ratio': ahead / frozen if frozen > 0 else float('nan')})
     return rows
 
 
@@ -236,23 +241,29 @@ stops from 11 s)."""
 
 
 def hoist_timing(quick: bool = False) -> list[dict[str, object]]:
-    """Live retune against the kernel frozen at 9 m, per shaper and hoist duration (5 s, and
-    2.5 s: the fast hoist), over the hoist's start times :data:`HOIST_STARTS_S`: in how many the
-    live residual is no larger, the median ratio and the mean residuals [rad].  One profile of
-    :func:`hoisting` is one start time; this says whether its verdict is the shaper's or the
-    timing's."""
+    """Live retune, without and with the look-ahead, against the kernel frozen at 9 m, per shaper
+    and hoist duration (5 s, and 2.5 s: the fast hoist), over the hoist's start times
+    :data:`HOIST_STARTS_S`: in how many the live residual is no larger, the median ratio and the
+    mean residuals [rad].  One profile of :func:`hoisting` is one start time; this says whether
+    its verdict is the shaper's or the timing's."""
     shapers = ['two-piece'] if quick else [d.name for d in SHAPERS if d.family != 'none']
     starts = HOIST_STARTS_S[3:5] if quick else HOIST_STARTS_S
     rows = []
     for shaper in shapers:
         for duration in ((2.5,) if quick else (5.0, 2.5)):
             runs = [(hoisting_move(shaper, 'pendulum', (s, duration))[1],
+                     hoisting_move(shaper, 'pendulum', (s, duration), hoist_axis='linear.z')[1],
                      hoisting_move(shaper, 'frequency', (s, duration))[1]) for s in starts]
-            ratios = [live / frozen for live, frozen in runs]
+            ratios = [live / frozen for live, _, frozen in runs]
+            ahead = [a / frozen for _, a, frozen in runs]
             rows.append({'filter': shaper, 'hoist_s': duration, 'timings': len(runs),
                          'live_wins': sum(r <= 1.0 for r in ratios),
                          'median_ratio': float(np.median(ratios)),
                          'worst_ratio': max(ratios),
-                         'mean_live': float(np.mean([live for live, _ in runs])),
-                         'mean_frozen': float(np.mean([frozen for _, frozen in runs]))})
+                         'look_ahead_wins': sum(r <= 1.0 for r in ahead),
+                         'look_ahead_median': float(np.median(ahead)),
+                         'look_ahead_worst': max(ahead),
+                         'mean_live': float(np.mean([r[0] for r in runs])),
+                         'mean_look_ahead': float(np.mean([r[1] for r in runs])),
+                         'mean_frozen': float(np.mean([r[2] for r in runs]))})
     return rows

@@ -38,7 +38,7 @@ def _fmt(v: object) -> str:
 
 
 def _comment(spec: ParamSpec) -> str:
-    rng = (' (' + '|'.join(spec.choices) + ')' if spec.choices else
+    rng = (' (' + spec.choice_list.replace(', ', '|') + ')' if spec.choices else
            f' [{spec.lo}, {spec.hi}]' if spec.lo is not None else '')
     return f'    # {spec.description}{rng}' + (' (read-only)' if spec.read_only else '')
 

@@ -46,7 +46,7 @@ def _value(v: Value) -> str:
 
 def _range(s: ParamSpec) -> str:
     if s.choices:
-        return ', '.join(s.choices)
+        return s.choice_list
     if s.lo is not None:
         return f'{s.lo:g} – {s.hi:g}'
     return ''

@@ -43,6 +43,11 @@ class ParamSpec:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
 
+    @property
+    def choice_list(self) -> str:
+        """The choices, comma-separated ('""' for the empty one)."""
+        return ', '.join(c or '""' for c in self.choices or ())
+
     def coerce(self, value: object) -> Value:
         """``value`` as this parameter's type, checked against its range and choices.
 
@@ -72,8 +77,7 @@ class ParamSpec:
             if not isinstance(value, str):
                 raise ParamError(f'{self.name} must be a string, got {value!r}')
             if self.choices is not None and value not in self.choices:
-                raise ParamError(f'{self.name} = {value!r} is not one of '
-                                 f'{", ".join(self.choices)}')
+                raise ParamError(f'{self.name} = {value!r} is not one of {self.choice_list}')
             return value
         if isinstance(value, bool) or not isinstance(value, int | float | str):
             raise ParamError(f'{self.name} must be a number, got {value!r}')

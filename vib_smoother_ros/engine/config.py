@@ -129,6 +129,15 @@ class SmootherConfig:
                                'vehicle, a slow drive): the kernel gets a lead 1 + lead_time_s s '
                                'so that loop follows the shaped command; smoothers of two or '
                                'more pieces only; 0 for none [s]', lo=0.0, hi=10.0)
+    hoist_axis: str = param('', 'Twist axis that commands the hoist, up positive (the cable '
+                            'shortens), passed through; with it, pendulum-tuned kernels are '
+                            'warped along the cable\'s course the hoist command predicts '
+                            '(docs/theory.md 4.6); "" for none', choices=('', *AXES))
+    hoist_horizon_s: float = param(2.0, 'how long the look-ahead expects the hoist to hold its '
+                                   'command before it stops: cover the kernel for impulse '
+                                   'shapers (zv, mzv, zvd, ei: 5-10 s), keep about 2 s for '
+                                   'smoothers, whose longer kernels outlast most hoists [s]',
+                                   lo=0.0, hi=3600.0)
     conserve_distance: bool = param(True, 'correct the travel that live retunes would add or '
                                     'lose, so each axis stops where its limited command '
                                     'integrates to')
@@ -185,6 +194,9 @@ class SmootherConfig:
                 raise ConfigError(f'axis_shapers = {name!r} for {axis} is not one of '
                                   f'{", ".join(SHAPER_NAMES)}')
             per_shaper[axis] = name
+        if self.hoist_axis in self.axes:
+            raise ConfigError(f'hoist_axis {self.hoist_axis} is one of the shaped axes '
+                              f'{list(self.axes)}: the hoist must pass through')
         if self.lead_time_s > 0.0:
             for axis, name in per_shaper.items():
                 if name != 'none' and sum(isinstance(f, Box) for f in designs.design(

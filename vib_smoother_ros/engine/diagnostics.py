@@ -111,7 +111,8 @@ def entries(status: EngineStatus, name: str, *, hardware_id: str = 'vib_smoother
                 'limiting': a.limiting, 'distance_shift': a.distance_shift,
                 'stop_distance': a.stop_distance, 'correction': a.correction,
                 'distance_to_go': a.distance_to_go, 'position': a.position,
-                'stop_position': a.stop_position, 'holding': a.holding}
+                'stop_position': a.stop_position, 'holding': a.holding,
+                'look_ahead': a.look_ahead}
         why = [w for w, flag in (('robust fallback design', a.fallback),
                                  ('soft limit holds the command', a.holding)) if flag]
         out.append(Entry(WARN if why else OK, f'{name}: {a.axis}',

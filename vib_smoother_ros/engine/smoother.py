@@ -27,6 +27,9 @@ Per tick, per axis (docs/theory.md 4):
 * **Retune**: lengths, shaper, damping or mode may change at any tick; later increments use the
   new kernel, earlier ones finish with theirs, so the output never steps and reaches the input
   exactly.
+* **Look-ahead** (``hoist_axis``): while the hoist moves, each increment of a pendulum-tuned axis
+  leaves with the kernel warped along the cable's course its command predicts
+  (:mod:`~vib_smoother_ros.shaping.lookahead`, docs/theory.md 4.6).
 * **Stop prediction**: per axis, the distance the drive still travels if the command went to zero
   now, exact from the pending moments of the pipelines (:meth:`_stop_distance`).
 * **Distance**: ``distance_shift`` is the travel error a release now would leave against the
@@ -45,6 +48,13 @@ import numpy as np
 from vib_smoother_ros.engine.config import BY_NAME
 from vib_smoother_ros.engine.moves import MoveError, trapezoid
 from vib_smoother_ros.engine.streaming import Pipeline
+from vib_smoother_ros.shaping.discretize import fir_taps
+from vib_smoother_ros.shaping.lookahead import (
+    WARPED_TUNINGS,
+    course_ticks,
+    hoist_course,
+    warp_taps,
+)
 from vib_smoother_ros.types import AXES, NS_PER_S
 
 if TYPE_CHECKING:
@@ -62,6 +72,12 @@ MOVE_RETRIES: Final = 5  # closed-loop corrections of a move_to before it is rep
 REST_S: Final = 0.5  # an axis at rest this long re-reads its position offset
 RETUNE_STEP: Final = 0.005  # a slewing design starts a new pipeline per 0.5 % of frequency ...
 RETUNE_SETTLE_S: Final = 0.2  # ... or once it has held still this long
+
+
+def _same_design(old: Kernel, new: Kernel) -> bool:
+    """True when ``new`` differs from ``old`` at most in its frequency (a length retune)."""
+    return (old.name == new.name and len(old.factors) == len(new.factors)
+            and old.damping_ratio == new.damping_ratio)
 
 
 def _ramp_moment(w: float, step: float) -> float:
@@ -96,6 +112,7 @@ class AxisStatus:
     stop_position: float  # predicted absolute stop position (nan without feedback)
     distance_to_go: float  # of the active target move (0 without one) [m or rad]
     holding: bool  # a soft limit holds the command toward it
+    look_ahead: bool  # increments leave warped along the hoist's predicted course
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,6 +197,8 @@ class CommandSmoother:
         self._now_ns = 0
         self._kernel_cache: dict[tuple[object, ...], Kernel] = {}
         self._last_design: tuple[object, dict[int, Kernel]] = (None, {})  # per-tick memo
+        self._course: tuple[float, float, float] | None = None  # hoist (v, target, accel) now
+        self._fir: tuple[Kernel | None, FloatArray] = (None, np.ones(1))  # last kernel's taps
         self.config = config
         self._lengths = [config.cable_length_m, config.second_length_m]
         self.reconfigure(config)
@@ -294,6 +313,10 @@ class CommandSmoother:
         self._dt = 1.0 / config.rate_hz
         self._limits = [(config.deadband[i], config.max_velocity[i],
                          config.max_acceleration[i] * self._dt) for i in range(6)]
+        self._hoist = AXES.index(config.hoist_axis) if config.hoist_axis else -1
+        self._warpable = frozenset(
+            axis for axis, tuning in zip(config.shaped, config.tunings, strict=True)
+            if self._hoist >= 0 and tuning.name in WARPED_TUNINGS and config.lead_time_s == 0.0)
         for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
             m = self._measured[k]
             lo, hi = self._length_range(k)
@@ -374,6 +397,7 @@ class CommandSmoother:
             return np.zeros(6)
         self._slew_lengths()
         kernels = self._kernels()
+        self._course = self._hoist_course()
         t = self._tick
         stopping = self._timed_out or self._halted
         out = [0.0] * 6
@@ -399,6 +423,7 @@ class CommandSmoother:
             else:
                 target = ax.move.popleft()
         ax.hold = False
+        warp = self._course is not None and i in self._warpable
         limits = cfg.travel_limits[i]
         if limits is not None and not math.isnan(ax.offset) and target != 0.0:
             ax.hold = self._beyond_limit(ax, limits, target)
@@ -412,8 +437,9 @@ class CommandSmoother:
             ax.limiting = False
             ax.stop = 0.0
             ax.rest_ticks += 1
-            if kernel is not None and kernel is not ax.kernel:
-                self._retune(ax, kernel, 0.0)
+            if kernel is not None and (kernel is not ax.kernel or warp != (
+                    bool(ax.pipelines) and ax.pipelines[-1].warped)):
+                self._retune(ax, kernel, 0.0, warp)
             elif kernel is None and ax.kernel is not None:
                 ax.pipelines.clear()
                 ax.kernel = None
@@ -445,7 +471,7 @@ class CommandSmoother:
               and len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)):
             pass  # holding still at a steady command: nothing is on its way
         else:
-            self._shape(ax, kernel, d, t)
+            self._shape(ax, kernel, d, t, warp)
         ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
         ax.err += (ax.out - ax.u) * dt
         ax.x_cmd += ax.out * dt
@@ -519,9 +545,9 @@ class CommandSmoother:
         self._counts['output_slewed'] += 1
         return previous + math.copysign(lim, gap)
 
-    def _shape(self, ax: _Axis, kernel: Kernel, d: float, t: int) -> None:
+    def _shape(self, ax: _Axis, kernel: Kernel, d: float, t: int, warp: bool) -> None:
         """Scatter this tick's increment ``d`` and add what is due to the shaped value."""
-        d += self._retune(ax, kernel, d)
+        d += self._retune(ax, kernel, d, warp)
         pipelines = ax.pipelines
         last = pipelines[-1]
         dy = last.step(t, d)
@@ -533,22 +559,32 @@ class CommandSmoother:
         if d == 0.0 and len(pipelines) == 1 and last.idle(t):
             ax.y = ax.w  # drained: the shaped value equals the held input exactly
 
-    def _retune(self, ax: _Axis, kernel: Kernel, d: float) -> float:
+    def _retune(self, ax: _Axis, kernel: Kernel, d: float, warp: bool) -> float:
         """Make ``kernel`` the one in force; returns an extra increment to push (mode switch).
 
         ``d`` is this tick's input increment, already added to ``ax.w``.  While the design
         slews (a hoist), a new pipeline starts only once the design frequency has moved by
         ``RETUNE_STEP`` or has held still for ``RETUNE_SETTLE_S``, so a hoist starts tens of
-        pipelines, not one a tick; at rest the design in force is always exact.
+        pipelines, not one a tick; at rest the design in force is always exact.  With ``warp``
+        (the look-ahead) one warped pipeline takes every increment, each with the taps of the
+        course now; it gives way to a plain one when the hoist is still again.
         """
-        if kernel is ax.kernel and ax.pipelines:
+        last = ax.pipelines[-1] if ax.pipelines else None
+        if warp and last is not None and last.warped and _same_design(last.kernel, kernel):
+            ax.kernel = kernel
+            if d != 0.0:
+                last.retap(self._tick, self._warped_taps(kernel))
+                ax.delay = last.delay_ticks * self._dt
+            return 0.0
+        if kernel is ax.kernel and last is not None and last.warped == warp:
             return 0.0  # nothing changed (the common case, every tick)
         extra = 0.0
-        if not ax.pipelines:  # from bypass / pass-through / start: carry the remaining gap
+        if last is None:  # from bypass / pass-through / start: carry the remaining gap
             extra = (ax.w - d) - ax.y
-        elif not self._retune_due(ax, kernel):
+        elif not (warp or last.warped) and not self._retune_due(ax, kernel):
             return 0.0
-        ax.pipelines.append(Pipeline(kernel, self.config.rate_hz))
+        ax.pipelines.append(Pipeline(kernel, self.config.rate_hz,
+                                     self._warped_taps(kernel) if warp else None))
         ax.kernel = kernel
         ax.pending = None
         ax.delay = ax.pipelines[-1].delay_ticks * self._dt
@@ -557,8 +593,7 @@ class CommandSmoother:
     def _retune_due(self, ax: _Axis, kernel: Kernel) -> bool:
         """Whether ``kernel`` should replace the one in force now (see :meth:`_retune`)."""
         old = ax.kernel
-        if old is None or old.name != kernel.name or len(old.factors) != len(kernel.factors) or (
-                old.damping_ratio != kernel.damping_ratio) or ax.pipelines[-1].idle(self._tick):
+        if old is None or not _same_design(old, kernel) or ax.pipelines[-1].idle(self._tick):
             return True
         moved = abs(kernel.frequency_hz - old.frequency_hz) >= RETUNE_STEP * old.frequency_hz
         if moved:
@@ -568,6 +603,39 @@ class CommandSmoother:
             ax.pending_since = self._tick
             return False
         return (self._tick - ax.pending_since) * self._dt >= RETUNE_SETTLE_S
+
+    # ----------------------------------------------------------------------------- look-ahead
+    def _hoist_course(self) -> tuple[float, float, float] | None:
+        """The hoist's velocity now, the held command it slews to [m/s] and its acceleration
+        limit [m/s^2]; None without ``hoist_axis``, with the hoist still or a stale length."""
+        h = self._hoist
+        if h < 0 or self._stale():
+            return None
+        deadband, vmax, step = self._limits[h]
+        target = 0.0 if self._timed_out or self._halted else self._command[h]
+        target = 0.0 if -deadband <= target <= deadband else min(max(target, -vmax), vmax)
+        velocity = self._axes[h].out
+        if velocity == 0.0 and target == 0.0:
+            return None
+        return velocity, target, step / self._dt
+
+    def _warped_taps(self, kernel: Kernel) -> FloatArray:
+        """``kernel``'s taps warped along the cable's course the hoist command predicts."""
+        cfg = self.config
+        fir_kernel, taps = self._fir
+        if fir_kernel is not kernel:
+            taps = fir_taps(kernel, cfg.rate_hz)
+            self._fir = (kernel, taps)
+        if self._course is None:  # only called while the hoist moves
+            return taps
+        velocity, target, accel = self._course
+        offset = cfg.rigging_offset_m
+        length, hi = self._lengths[0] + offset, cfg.max_length_m + offset
+        course = hoist_course(length, velocity, target, accel, rate_hz=cfg.rate_hz,
+                              ticks=course_ticks(taps, length, hi),
+                              lo_m=cfg.min_length_m + offset, hi_m=hi,
+                              horizon_s=cfg.hoist_horizon_s)
+        return warp_taps(taps, course)
 
     # ----------------------------------------------------------------------------- tuning
     def _slew_lengths(self) -> None:
@@ -690,7 +758,8 @@ class CommandSmoother:
                 position=ax.pos if feedback else math.nan,
                 stop_position=self._stop_position(ax) if feedback else math.nan,
                 distance_to_go=(ax.move_end - self._moved(ax)) if ax.move else 0.0,
-                holding=ax.hold))
+                holding=ax.hold,
+                look_ahead=bool(ax.pipelines) and ax.pipelines[-1].warped))
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
                             release_pending=self._release_pending, halted=self._halted,
                             idle=self.idle, length_param_ignored=self._length_param_ignored,

@@ -22,7 +22,9 @@ reach tens of thousands of taps -- because a box with taps ``[e, i, ..., i, e]``
 four rate events and a running sum (kept in double-double so the sum returns to zero exactly after
 each increment has passed).  Impulse shapers scatter their few taps directly.  Damped boxes scatter
 all their taps, O(taps) per changed input; damped designs are short (flexible links), so this is
-the one case whose cost grows with the kernel.
+one case whose cost grows with the kernel.  The other is the look-ahead while the hoist moves
+(docs/theory.md 4.6): one tap stage whose taps are replaced (:meth:`Pipeline.retap`) before each
+increment, warped along the cable's predicted course, so each increment leaves with its own.
 """
 
 from __future__ import annotations
@@ -93,6 +95,9 @@ class _TapStage:
         self.ring = np.zeros(size)
         self.q0 = self.q1 = 0.0
         self.until = -1
+        self._set(taps)
+
+    def _set(self, taps: FloatArray) -> None:
         nz = np.flatnonzero(taps)
         self.offsets = nz
         self.weights = taps[nz]
@@ -101,6 +106,16 @@ class _TapStage:
     @property
     def support(self) -> int:
         return int(self.offsets[-1]) + 1
+
+    def retap(self, t: int, taps: FloatArray) -> None:
+        """Taps for increments pushed from tick ``t`` on; what is pending stays where it is."""
+        support = taps.size + 2
+        if support > self.size:  # re-place the pending ticks t ... t + size - 1 in a longer ring
+            ticks = t + np.arange(self.size)
+            ring = np.zeros(support)
+            ring[ticks % support] = self.ring[ticks % self.size]
+            self.ring, self.size = ring, support
+        self._set(taps)
 
     def push(self, t: int, d: float) -> None:
         self.ring[(t + self.offsets) % self.size] += d * self.weights
@@ -136,14 +151,19 @@ class Pipeline:
         The kernel in force for increments pushed from now on.
     rate_hz : float
         Tick rate [Hz].
+    taps : array, optional
+        One tap stage with these taps instead of the kernel's factors: a kernel warped along the
+        hoist's course (``warped``), whose taps :meth:`retap` may replace at any tick.
     """
 
-    __slots__ = ('after', 'busy_until', 'kernel', 'rate_hz', 'stages', 'tails')
+    __slots__ = ('after', 'busy_until', 'kernel', 'rate_hz', 'stages', 'tails', 'warped')
 
-    def __init__(self, kernel: Kernel, rate_hz: float) -> None:
+    def __init__(self, kernel: Kernel, rate_hz: float, taps: FloatArray | None = None) -> None:
         self.rate_hz = rate_hz
         self.kernel = kernel
-        specs = [_stage_spec(f, rate_hz) for f in kernel.factors]
+        self.warped = taps is not None
+        specs = ([taps] if taps is not None
+                 else [_stage_spec(f, rate_hz) for f in kernel.factors])
         self.stages: list[Stage] = []
         for spec in specs:
             size = _spec_support(spec) + 2
@@ -152,9 +172,21 @@ class Pipeline:
         self.busy_until = -1
         # ticks until an increment entering stage j has left the last stage, and the centroid
         # [ticks] of the stages after stage j
+        self._place()
+
+    def _place(self) -> None:
         st = self.stages
         self.tails = [sum(s.support - 1 for s in st[j:]) for j in range(len(st))]
         self.after = [sum(s.c for s in st[j + 1:]) for j in range(len(st))]
+
+    def retap(self, t: int, taps: FloatArray) -> None:
+        """A warped pipeline's taps for the increments pushed from tick ``t`` on."""
+        stage = self.stages[0]
+        if not (self.warped and isinstance(stage, _TapStage)):
+            msg = 'only a warped pipeline takes new taps'
+            raise TypeError(msg)
+        stage.retap(t, taps)
+        self._place()
 
     @property
     def delay_ticks(self) -> float:

@@ -56,7 +56,7 @@ def _type_of(value: Value) -> int:
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """A descriptor with description, unit, type, range (scalars) and read-only flag."""
-    text = spec.description + (f' (one of: {", ".join(spec.choices)})' if spec.choices else '')
+    text = spec.description + (f' (one of: {spec.choice_list})' if spec.choices else '')
     d = ParameterDescriptor(description=text, read_only=spec.read_only,
                             type=_type_of(spec.default))
     if spec.lo is not None and isinstance(spec.default, float):
