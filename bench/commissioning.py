@@ -83,9 +83,8 @@ def commissioned(quick: bool) -> list[dict[str, object]]:
     """ZV and MZV tuned by identify (pendulum law, identified offset) against the unshaped
     residual, and against the same shapers told no offset: a full-speed move at the design
     length, and the hoisting move of section 1 (9 m -> 4 m during travel).  The commissioned
-    configuration names the hoist (``hoist_axis``) with a look-ahead that covers these short
-    kernels (``hoist_horizon_s`` 10 s, docs/theory.md 4.6); "no look-ahead" is the same without
-    it."""
+    configuration names the hoist (``hoist_axis``: the look-ahead, docs/theory.md 4.6); "no
+    look-ahead" is the same without it."""
     rate = 50.0
     rows: list[dict[str, object]] = []
     cranes = list(CRANES.items())[:1] if quick else CRANES.items()
@@ -97,7 +96,7 @@ def commissioned(quick: bool) -> list[dict[str, object]]:
         base = {'tuning': 'pendulum', 'axes': ['linear.x'], 'rate_hz': rate,
                 'max_acceleration': [0.5] * 6, 'length_timeout_s': 0.0, 'min_length_m': 1.0,
                 'max_length_m': 20.0, 'cable_length_m': params['cable_length_m'],
-                'hoist_axis': 'linear.z', 'hoist_horizon_s': 10.0}
+                'hoist_axis': 'linear.z'}
         t = np.arange(int(70 * rate)) / rate
         hoist = np.zeros((t.size, 6))
         hoist[(t >= 1.0) & (t < 11.0), 0] = 0.8

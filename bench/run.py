@@ -187,8 +187,7 @@ def main() -> None:
               '', 'Bridge crane (planar), 0.8 m/s for an 8 m move while the hoist shortens the '
               'cable 9 m -> 4 m; live = retuned from the plant\'s cable with conserve_distance, '
               'uncorrected = retuned without it, look-ahead = live with hoist_axis linear.z '
-              '(hoist_horizon_s 2 s, docs/theory.md 4.6), frozen = the kernel of 9 m '
-              'throughout.', '',
+              '(docs/theory.md 4.6), frozen = the kernel of 9 m throughout.', '',
               '| filter | hoist | commanded [m] | live [m] | uncorrected [m] | look-ahead [m] | '
               'frozen [m] | residual live [rad] | uncorrected [rad] | look-ahead [rad] | '
               'frozen [rad] | live / frozen | look-ahead / frozen |',
@@ -203,7 +202,7 @@ def main() -> None:
               f'{", ".join(f"{s:g}" for s in swing.HOIST_STARTS_S)} s (the move accelerates at '
               '1-2.6 s and stops from 11 s): in how many the live residual is no larger than the '
               'frozen kernel\'s, the median and worst ratio, and the mean residuals; live, and '
-              'with the look-ahead (2 s).', '',
+              'with the look-ahead.', '',
               '| filter | hoist [s] | live no larger | median live / frozen | worst | '
               'look-ahead no larger | median look-ahead / frozen | worst | mean live [rad] | '
               'mean look-ahead [rad] | mean frozen [rad] |',
@@ -238,9 +237,9 @@ def main() -> None:
     lines += ['', '### Commissioned: short shapers tuned by identify', '',
               'identify on a simulated commissioning recording (two cable lengths, 0.005 rad '
               'swing noise, the hook offset hidden), then ZV and MZV with tuning pendulum and the '
-              'identified rigging_offset_m and the hoist named (hoist_axis linear.z, '
-              'hoist_horizon_s 10 s), against unshaped, against the same shapers told no offset, '
-              'and against them without the look-ahead; share = residual / unshaped residual.', '',
+              'identified rigging_offset_m and the hoist named (hoist_axis linear.z: the '
+              'look-ahead), against unshaped, against the same shapers told no offset, and '
+              'against them without the look-ahead; share = residual / unshaped residual.', '',
               '| case | move | shaper | offset found / true [m] | unshaped [rad] | commissioned '
               '[rad] | share | no offset [rad] | share | no look-ahead [rad] | share |',
               '|---|---|---|---|---|---|---|---|---|---|---|']

@@ -66,10 +66,8 @@ smoother:
     synchronize_axes: true
     # time constant of a velocity loop the command drives (a vehicle, a slow drive): the kernel gets a lead 1 + lead_time_s s so that loop follows the shaped command; smoothers of two or more pieces only; 0 for none [s] [0.0, 10.0]
     lead_time_s: 2.371
-    # Twist axis that commands the hoist, up positive (the cable shortens), passed through; with it, pendulum-tuned kernels are warped along the cable's course the hoist command predicts (docs/theory.md 4.6); "" for none (""|linear.x|linear.y|linear.z|angular.x|angular.y|angular.z)
+    # Twist axis that commands the hoist, up positive (the cable shortens), passed through; with it, pendulum-tuned axes place their kernels along the cable's course the hoist command predicts (docs/theory.md 4.6); "" for none (""|linear.x|linear.y|linear.z|angular.x|angular.y|angular.z)
     hoist_axis: ""
-    # how long the look-ahead expects the hoist to hold its command before it stops: cover the kernel for impulse shapers (zv, mzv, zvd, ei: 5-10 s), keep about 2 s for smoothers, whose longer kernels outlast most hoists [s] [0.0, 3600.0]
-    hoist_horizon_s: 2.0
     # correct the travel that live retunes would add or lose, so each axis stops where its limited command integrates to
     conserve_distance: true
     # per-axis travel limits with position feedback, e.g. "linear.x=0.0:25.0" [m or rad]; "" for none

@@ -20,16 +20,41 @@ from vib_smoother_ros.plants.metrics import move_metrics
 from vib_smoother_ros.plants.registry import make_plant
 from vib_smoother_ros.shaping.designs import design
 from vib_smoother_ros.shaping.discretize import fir_taps
-from vib_smoother_ros.shaping.lookahead import course_ticks, hoist_course, warp_taps
+from vib_smoother_ros.shaping.lookahead import (
+    hoist_course,
+    replan,
+    swing_solution,
+    warp_taps,
+)
 from vib_smoother_ros.shaping.tuning import pendulum_hz
-
-G = 9.80665
+from vib_smoother_ros.types import G
 
 
 def test_a_still_course_leaves_the_taps_as_they_are():
-    taps = fir_taps(design('two-piece', frequency_hz=0.2), 50.0)
-    still = np.full(course_ticks(taps, 9.0, 20.0), 9.0)
-    assert_allclose(warp_taps(taps, still), taps, atol=1e-12)
+    taps = fir_taps(design('two-piece', frequency_hz=pendulum_hz(length_m=9.0)), 50.0)
+    still = np.full(taps.size + 2, 9.0)
+    w = math.sqrt(G / 9.0)
+    assert_allclose(warp_taps(taps, w, 50.0, swing_solution(still, 50.0)), taps, atol=1e-12)
+
+
+def test_the_free_solution_solves_the_hoisted_pendulum():
+    """z along a steady hoist (9 m -> 4 m at 0.5 m/s): real and imaginary parts against
+    solve_ivp of psi'' = -g/L psi (the course is linear: no L'' term), to RK4's error at the
+    tick rate (about 1e-6 here)."""
+    rate = 50.0
+    course = hoist_course(9.0, 0.5, 0.5, 1.0, rate_hz=rate, ticks=400, lo_m=4.0, hi_m=20.0)
+    swing = swing_solution(course, rate)
+    w0 = math.sqrt(G / 9.0)
+
+    def rhs(t, x):
+        ell = 9.0 - 0.5 * t
+        return [x[1], -G / ell * x[0], x[3], -G / ell * x[2]]
+    t = np.arange(401) / rate
+    sol = solve_ivp(rhs, (0.0, 8.0), [w0 ** -0.5, 0.0, 0.0, w0 ** 0.5], t_eval=t, rtol=1e-11,
+                    atol=1e-13)
+    z = swing.amplitude * np.exp(1j * swing.phase)
+    assert_allclose(z.real, sol.y[0], atol=1e-5)
+    assert_allclose(z.imag, sol.y[2], atol=1e-5)
 
 
 def test_the_course_slews_the_hoist_then_holds_inside_the_range():
@@ -39,15 +64,6 @@ def test_the_course_slews_the_hoist_then_holds_inside_the_range():
     risen = np.where(t < 0.8, 0.2 * t + 0.25 * t * t, 0.2 * 0.8 + 0.16 + 0.6 * (t - 0.8))
     assert_allclose(course, np.clip(9.0 - risen, 2.0, 20.0), atol=1e-12)
     assert course[-1] == 2.0  # the range stops the prediction
-
-
-def test_after_the_horizon_the_course_stops_the_hoist_at_its_acceleration_limit():
-    course = hoist_course(9.0, 0.5, 0.5, 1.0, rate_hz=100.0, ticks=600, lo_m=1.0, hi_m=20.0,
-                          horizon_s=2.0)
-    # 0.5 m/s for 2 s, then 0.5 s of braking at 1 m/s^2 (0.125 m), then still
-    assert course[200] == pytest.approx(8.0, abs=1e-12)
-    assert course[250] == pytest.approx(8.0 - 0.125, abs=1e-12)
-    assert_array_equal(course[250:], course[250])
 
 
 def _residual_after_impulses(taps, rate, course, g=G):
@@ -67,37 +83,72 @@ def _residual_after_impulses(taps, rate, course, g=G):
     return float(math.hypot(th, om / math.sqrt(g / course[-1])))
 
 
-@pytest.mark.parametrize(('shaper', 'share'), [('zv', 0.02), ('mzv', 0.02), ('zvd', 0.02),
-                                               ('two-piece', 0.3)])
-def test_warped_taps_cancel_the_swing_of_a_hoisted_pendulum(shaper, share):
-    """Hoisting 9 m -> 5 m at 0.5 m/s while the kernel passes: the taps of 9 m leave a swing the
-    warped ones cut to ``share`` of it (independent solve_ivp oracle; measured 0.010, 0.006,
-    0.0006 and 0.23: the first-order warp is exact only as the hoist slows against the swing)."""
+@pytest.mark.parametrize('shaper', ['zv', 'mzv', 'zvd', 'two-piece', 'four-piece'])
+def test_warped_taps_cancel_the_swing_of_a_hoisted_pendulum(shaper):
+    """Hoisting 9 m -> 4 m at 2 m/s (from rest, 2 m/s^2) while the kernel passes: the taps of
+    9 m leave a swing the warped ones all but remove (independent solve_ivp oracle)."""
     rate = 50.0
     taps = fir_taps(design(shaper, frequency_hz=pendulum_hz(length_m=9.0)), rate)
-    course = hoist_course(9.0, 0.5, 0.5, 1.0, rate_hz=rate,
-                          ticks=course_ticks(taps, 9.0, 20.0) + 200, lo_m=5.0, hi_m=20.0)
+    course = hoist_course(9.0, 0.0, 2.0, 2.0, rate_hz=rate, ticks=taps.size + 200, lo_m=4.0,
+                          hi_m=20.0)
+    w = math.sqrt(G / 9.0)
     plain = _residual_after_impulses(taps, rate, course)
-    warped = _residual_after_impulses(warp_taps(taps, course), rate, course)
+    warped = _residual_after_impulses(warp_taps(taps, w, rate, swing_solution(course, rate)),
+                                      rate, course)
     unshaped = _residual_after_impulses(np.ones(1), rate, course)
-    assert plain > 0.01 * unshaped  # the bug: a kernel of the length now, not of its course
-    assert warped < share * plain
+    assert plain > 0.005 * unshaped  # the bug: a kernel of the length now, not of its course
+    assert warped < 0.002 * unshaped
+    assert warped < 0.1 * plain
+
+
+@pytest.mark.parametrize(('shaper', 'sent'), [('zv', 50), ('two-piece', 50), ('two-piece', 150),
+                                               ('two-piece', 250), ('four-piece', 300)])
+def test_replanned_output_cancels_the_swing_when_the_hoist_starts_midway(shaper, sent):
+    """A unit increment spread at 9 m; after ``sent`` ticks the hoist starts (9 m -> 4 m in
+    2.5 s).  What was pending, re-placed along the new course, cancels with what was sent; left
+    where it was, it does not.  The sum stays 1 (to the rounding of a sum)."""
+    rate = 50.0
+    taps = fir_taps(design(shaper, frequency_hz=pendulum_hz(length_m=9.0)), rate)
+    n = 3 * taps.size + 400
+    still = np.full(n, 9.0)
+    hoisted = hoist_course(9.0, 0.0, 2.0, 2.0, rate_hz=rate, ticks=n - sent - 1, lo_m=4.0,
+                           hi_m=20.0)
+    actual = np.concatenate((still[:sent], hoisted))
+    new = swing_solution(hoisted, rate)
+    old = swing_solution(still[sent:], rate, new.w0)
+    moved = replan(taps[sent:], old, new, warp_taps(taps, new.w0, rate, new))
+    sequence = np.concatenate((taps[:sent], moved))
+    assert math.fsum(sequence) == pytest.approx(1.0, abs=1e-14)
+    course = actual[:max(sequence.size, taps.size) + 300]
+    unshaped = _residual_after_impulses(np.ones(1), rate, course)
+    left = _residual_after_impulses(taps, rate, course)
+    replanned = _residual_after_impulses(sequence, rate, course)
+    assert replanned < 0.002 * unshaped
+    assert replanned < 0.2 * left
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.tuples(st.floats(-1.0, 1.0), st.integers(2, 40)), min_size=1, max_size=30),
-       st.randoms(use_true_random=False))
-def test_a_retapped_pipeline_is_the_sum_of_each_increment_with_its_own_taps(pushes, rnd):
-    """Every increment leaves with the taps in force when it arrived, whatever comes after,
-    longer rings included; the pending moments are those of what is still to come."""
+@given(st.lists(st.tuples(st.floats(-1.0, 1.0), st.integers(2, 40), st.booleans()),
+                min_size=1, max_size=30), st.randoms(use_true_random=False))
+def test_a_warped_pipeline_emits_each_increment_with_its_taps_and_what_is_placed(pushes, rnd):
+    """Every increment leaves with the taps in force when it arrived, longer rings included;
+    output re-placed between steps replaces what was pending; the pending moments are always
+    those of what is still to come (brute-force superposition)."""
     first = np.array([0.25, 0.5, 0.25])
     pipe = Pipeline(design('zv', frequency_hz=1.0), 50.0, first)
-    t_end = sum(n for _, n in pushes) + 200
-    expected = np.zeros(t_end + 100)
+    t_end = sum(n for _, n, _ in pushes) + 400
+    expected = np.zeros(t_end + 200)
     out = np.zeros(t_end)
     taps = first
     t = 0
-    for d, n in pushes:
+    for d, n, move in pushes:
+        if move and pipe.pending(t).size:  # re-place what is pending: reversed, a tick later
+            pending = pipe.pending(t)
+            assert_allclose(pending, expected[t:t + pending.size], atol=1e-12)
+            placed = np.concatenate(([0.0], pending[::-1]))
+            pipe.place(t, placed)
+            expected[t:] = 0.0
+            expected[t:t + placed.size] = placed
         if rnd.random() < 0.5:
             taps = np.array([rnd.random() + 0.01 for _ in range(n)])
             taps /= taps.sum()
@@ -120,6 +171,8 @@ def test_only_a_warped_pipeline_takes_new_taps():
     pipe = Pipeline(design('zv', frequency_hz=1.0), 50.0)
     with pytest.raises(TypeError):
         pipe.retap(0, np.ones(1))
+    with pytest.raises(TypeError):
+        pipe.place(0, np.ones(1))
 
 
 def test_a_shaped_hoist_axis_is_refused():
@@ -133,17 +186,16 @@ RATE = 50.0
 TRAVEL = {'rate_hz': RATE, 'axes': ['linear.x'], 'cable_length_m': 9.0, 'min_length_m': 1.0,
           'max_length_m': 20.0, 'length_timeout_s': 0.0,
           'max_velocity': [1.0, 1.0, 2.0, 1.0, 1.0, 1.0],
-          'max_acceleration': [0.5, 0.5, 1.0, 0.5, 0.5, 0.5]}
+          'max_acceleration': [0.5, 0.5, 2.0, 0.5, 0.5, 0.5]}
 
 
-def _hoisting_move(shaper, hoist_axis, hoist=(1.0, 10.0)):
+def _hoisting_move(shaper, hoist_axis, hoist=(1.0, 10.0), **extra):
     """0.8 m/s for 10 s while the hoist raises the load 9 m -> 4 m over ``hoist`` (start,
     duration) [s]; the cable follows the engine's own hoist output.  Returns the trolley command,
-    the cable lengths and the hoist command published."""
+    the cable lengths, the hoist command published and the engine."""
     eng = CommandSmoother(SmootherConfig.from_mapping({**TRAVEL, 'shaper': shaper,
-                                                       'hoist_axis': hoist_axis,
-                                                       'hoist_horizon_s': 10.0}))
-    n = int(60 * RATE)
+                                                       'hoist_axis': hoist_axis, **extra}))
+    n = int(70 * RATE)
     length = 9.0
     xs, lengths, zs = [], [], []
     for k in range(n):
@@ -161,30 +213,40 @@ def _hoisting_move(shaper, hoist_axis, hoist=(1.0, 10.0)):
     return np.array(xs), np.array(lengths), np.array(zs), eng
 
 
-@pytest.mark.parametrize('shaper', ['zv', 'mzv'])
-def test_look_ahead_removes_the_swing_hoisting_leaves_and_keeps_the_distance(shaper):
-    """Hoisting 9 m -> 4 m during an 8 m move: without the look-ahead ZV and MZV leave about a
-    tenth of the unshaped swing; with it, under 1 % (exact pendulum oracle), with the same
-    distance, no command step and the same hoist."""
-    raw = residual_swing_hoisting(*_hoisting_move('none', '')[:2], RATE)
-    x_plain, l_plain, z_plain, _ = _hoisting_move(shaper, '')
-    x_look, l_look, z_look, eng = _hoisting_move(shaper, 'linear.z')
+@pytest.mark.parametrize(('shaper', 'hoist'), [('zv', (1.0, 10.0)), ('mzv', (1.0, 10.0)),
+                                               ('two-piece', (2.0, 2.5)),
+                                               ('four-piece', (6.0, 2.5))])
+def test_look_ahead_removes_the_swing_hoisting_leaves_and_keeps_the_distance(shaper, hoist):
+    """Hoisting 9 m -> 4 m during an 8 m move (over the whole move, or fast while the start is
+    still being spread, or after it): the look-ahead leaves under 1 % of the unshaped swing and a
+    tenth of the live retune's (exact pendulum oracle), with the same distance, no command step
+    and the hoist untouched."""
+    raw = residual_swing_hoisting(*_hoisting_move('none', '', hoist)[:2], RATE)
+    x_plain, l_plain, z_plain, _ = _hoisting_move(shaper, '', hoist)
+    x_look, l_look, z_look, eng = _hoisting_move(shaper, 'linear.z', hoist)
     assert_array_equal(z_look, z_plain)  # the hoist passes through untouched
     assert abs(l_look[-1] - 4.0) < 1e-6
     plain = residual_swing_hoisting(x_plain, l_plain, RATE)
     look = residual_swing_hoisting(x_look, l_look, RATE)
-    assert plain > 0.05 * raw
     assert look < 0.01 * raw
+    assert look < 0.1 * plain
     assert x_look.sum() / RATE == pytest.approx(8.0, abs=0.01)
     assert np.max(np.abs(np.diff(x_look))) <= 1.1 * 0.5 / RATE + 1e-12
     assert np.max(np.abs(x_look)) <= 1.0
     assert eng.idle
-    assert not eng.status().axes[0].look_ahead  # a plain pipeline again once the hoist is still
+
+
+def test_with_the_hoist_still_the_look_ahead_changes_nothing():
+    """hoist_axis set but the hoist never moves: the same command, to rounding (one tap stage
+    instead of the running sums)."""
+    x_plain = _hoisting_move('two-piece', '', hoist=(100.0, 1.0))[0]
+    x_look = _hoisting_move('two-piece', 'linear.z', hoist=(100.0, 1.0))[0]
+    assert_allclose(x_look, x_plain, atol=1e-12)
 
 
 def test_diagnostics_say_when_the_look_ahead_is_in_force():
-    """look_ahead is true from the hoist's first tick, stays while the trolley comes to rest with
-    the hoist still moving, and ends once the hoist is still, at rest too."""
+    """look_ahead is true while the hoist moves, on the move or at rest, and false once the hoist
+    is still."""
     eng = CommandSmoother(SmootherConfig.from_mapping({**TRAVEL, 'hoist_axis': 'linear.z'}))
     length = 9.0
 
@@ -200,15 +262,8 @@ def test_diagnostics_say_when_the_look_ahead_is_in_force():
     assert values['look_ahead'] == 'true'
     assert all(tick(k, 0.0, 0.2) for k in range(10, 1500))  # the trolley rests, the hoist not
     assert eng.output[0] == 0.0
-    still = [tick(k, 0.0, 0.0) for k in range(1500, 1600)]  # the hoist brakes in 10 ticks
-    assert not any(still[30:])
-
-
-def test_with_the_hoist_still_the_look_ahead_changes_nothing():
-    """hoist_axis set but the hoist never moves: the command is the same to the last bit."""
-    x_plain = _hoisting_move('two-piece', '', hoist=(100.0, 1.0))[0]
-    x_look = _hoisting_move('two-piece', 'linear.z', hoist=(100.0, 1.0))[0]
-    assert_array_equal(x_look, x_plain)
+    still = [tick(k, 0.0, 0.0) for k in range(1500, 1600)]  # the hoist brakes in 5 ticks
+    assert not any(still[10:])
 
 
 def test_commissioned_zv_and_mzv_leave_under_one_percent_while_hoisting_on_the_bridge_crane():
@@ -219,7 +274,7 @@ def test_commissioned_zv_and_mzv_leave_under_one_percent_while_hoisting_on_the_b
         plant = make_plant('bridge_crane', {'cable_length_m': 9.0, 'hook_offset_m': 0.8,
                                             'planar': True})
         cfg = SmootherConfig.from_mapping({**TRAVEL, 'shaper': shaper, 'hoist_axis': hoist_axis,
-                                           'hoist_horizon_s': 10.0, 'rigging_offset_m': 0.8})
+                                           'rigging_offset_m': 0.8})
         t = np.arange(int(60 * RATE)) / RATE
         cmd = np.zeros((t.size, 6))
         cmd[(t >= 1.0) & (t < 11.0), 0] = 0.8

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.swing import hoisting_move
+from bench.swing import HOIST_PROFILES, hoisting_move
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver, full_speed_move, run_commands
 from vib_smoother_ros.engine.settings import smoother_from_files
@@ -18,6 +18,7 @@ from vib_smoother_ros.plants.base import loop_time_constant_s, modes
 from vib_smoother_ros.plants.metrics import move_metrics, reduction
 from vib_smoother_ros.plants.registry import PLANTS, make_plant
 from vib_smoother_ros.plants.settings import plant_from_files
+from vib_smoother_ros.shaping.designs import SHAPERS as SHAPER_DEFS
 from vib_smoother_ros.types import AXES
 
 RATE = 50.0
@@ -83,6 +84,18 @@ def test_hoisting_keeps_the_distance_and_the_swing_reduction(shaper, hoist):
     live retune travels 8 m (within 1 cm) and leaves at most the residual of a kernel frozen at
     9 m (0.8 x for the two-piece)."""
     x_live, live = hoisting_move(shaper, 'pendulum', hoist)
+    _, frozen = hoisting_move(shaper, 'frequency', hoist)
+    assert x_live == pytest.approx(8.0, abs=0.01)
+    assert live <= (0.8 if shaper == 'two-piece' else 1.0) * frozen
+
+
+@pytest.mark.parametrize('hoist', list(HOIST_PROFILES.values()), ids=list(HOIST_PROFILES))
+@pytest.mark.parametrize('shaper', [d.name for d in SHAPER_DEFS if d.family != 'none'])
+def test_hoisting_with_the_look_ahead_beats_a_frozen_kernel_for_every_shaper(shaper, hoist):
+    """The issue's bound, in every hoist profile of the bench: with the hoist named
+    (hoist_axis, the look-ahead), the live retune leaves at most the residual of a kernel frozen
+    at 9 m, 0.8 x for the two-piece, and travels 8 m within 1 cm (closed loop, bridge crane)."""
+    x_live, live = hoisting_move(shaper, 'pendulum', hoist, hoist_axis='linear.z')
     _, frozen = hoisting_move(shaper, 'frequency', hoist)
     assert x_live == pytest.approx(8.0, abs=0.01)
     assert live <= (0.8 if shaper == 'two-piece' else 1.0) * frozen

@@ -130,14 +130,9 @@ class SmootherConfig:
                                'so that loop follows the shaped command; smoothers of two or '
                                'more pieces only; 0 for none [s]', lo=0.0, hi=10.0)
     hoist_axis: str = param('', 'Twist axis that commands the hoist, up positive (the cable '
-                            'shortens), passed through; with it, pendulum-tuned kernels are '
-                            'warped along the cable\'s course the hoist command predicts '
+                            'shortens), passed through; with it, pendulum-tuned axes place their '
+                            'kernels along the cable\'s course the hoist command predicts '
                             '(docs/theory.md 4.6); "" for none', choices=('', *AXES))
-    hoist_horizon_s: float = param(2.0, 'how long the look-ahead expects the hoist to hold its '
-                                   'command before it stops: cover the kernel for impulse '
-                                   'shapers (zv, mzv, zvd, ei: 5-10 s), keep about 2 s for '
-                                   'smoothers, whose longer kernels outlast most hoists [s]',
-                                   lo=0.0, hi=3600.0)
     conserve_distance: bool = param(True, 'correct the travel that live retunes would add or '
                                     'lose, so each axis stops where its limited command '
                                     'integrates to')

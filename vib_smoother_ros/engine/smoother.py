@@ -51,11 +51,14 @@ from vib_smoother_ros.engine.streaming import Pipeline
 from vib_smoother_ros.shaping.discretize import fir_taps
 from vib_smoother_ros.shaping.lookahead import (
     WARPED_TUNINGS,
-    course_ticks,
+    Swing,
     hoist_course,
+    replan,
+    slewed,
+    swing_solution,
     warp_taps,
 )
-from vib_smoother_ros.types import AXES, NS_PER_S
+from vib_smoother_ros.types import AXES, NS_PER_S, G
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -72,6 +75,7 @@ MOVE_RETRIES: Final = 5  # closed-loop corrections of a move_to before it is rep
 REST_S: Final = 0.5  # an axis at rest this long re-reads its position offset
 RETUNE_STEP: Final = 0.005  # a slewing design starts a new pipeline per 0.5 % of frequency ...
 RETUNE_SETTLE_S: Final = 0.2  # ... or once it has held still this long
+REPLAN_M: Final = 1e-3  # the look-ahead re-places what is pending once its course is this far off
 
 
 def _same_design(old: Kernel, new: Kernel) -> bool:
@@ -138,8 +142,9 @@ class EngineStatus:
 
 class _Axis:
     __slots__ = ('c', 'delay', 'err', 'hold', 'kernel', 'limiting', 'move', 'move_end',
-                 'move_target', 'offset', 'out', 'pending', 'pending_since', 'pipelines', 'pos',
-                 'pos_ns', 'rest_ticks', 'retries', 'shift', 'stop', 'u', 'w', 'x_cmd', 'y')
+                 'move_target', 'offset', 'out', 'pending', 'pending_since', 'pipelines', 'plan',
+                 'plan_hoist', 'plan_swing', 'plan_t0', 'pos', 'pos_ns', 'rest_ticks', 'retries',
+                 'shift', 'stop', 'u', 'w', 'x_cmd', 'y')
 
     def __init__(self) -> None:
         self.u = 0.0  # limited input [unit/s]
@@ -166,6 +171,12 @@ class _Axis:
         self.rest_ticks = 0
         self.pending: Kernel | None = None  # a retune waiting to hold still (see _retune_due)
         self.pending_since = 0
+        # look-ahead: the course [m] what is pending was placed along, from tick plan_t0 on,
+        # the hoist's (velocity, target, accel) it was predicted from (None: still), its swing
+        self.plan = np.zeros(0)
+        self.plan_t0 = 0
+        self.plan_hoist: tuple[float, float, float] | None = None
+        self.plan_swing: Swing | None = None
 
 
 class CommandSmoother:
@@ -198,7 +209,9 @@ class CommandSmoother:
         self._kernel_cache: dict[tuple[object, ...], Kernel] = {}
         self._last_design: tuple[object, dict[int, Kernel]] = (None, {})  # per-tick memo
         self._course: tuple[float, float, float] | None = None  # hoist (v, target, accel) now
-        self._fir: tuple[Kernel | None, FloatArray] = (None, np.ones(1))  # last kernel's taps
+        self._look = False  # the look-ahead acts this tick (configured, length not stale)
+        self._design_taps: dict[tuple[object, ...], tuple[FloatArray, float]] = {}
+        self._warp_memo: tuple[object, FloatArray] = ((), np.ones(1))  # axes alike, one tick
         self.config = config
         self._lengths = [config.cable_length_m, config.second_length_m]
         self.reconfigure(config)
@@ -309,6 +322,7 @@ class CommandSmoother:
         old = self.config
         self.config = config
         self._kernel_cache.clear()
+        self._design_taps.clear()
         self._last_design = (None, {})
         self._dt = 1.0 / config.rate_hz
         self._limits = [(config.deadband[i], config.max_velocity[i],
@@ -397,7 +411,8 @@ class CommandSmoother:
             return np.zeros(6)
         self._slew_lengths()
         kernels = self._kernels()
-        self._course = self._hoist_course()
+        self._look = bool(self._warpable) and not self._stale()
+        self._course = self._hoist_course() if self._look else None
         t = self._tick
         stopping = self._timed_out or self._halted
         out = [0.0] * 6
@@ -423,7 +438,7 @@ class CommandSmoother:
             else:
                 target = ax.move.popleft()
         ax.hold = False
-        warp = self._course is not None and i in self._warpable
+        warp = self._look and i in self._warpable
         limits = cfg.travel_limits[i]
         if limits is not None and not math.isnan(ax.offset) and target != 0.0:
             ax.hold = self._beyond_limit(ax, limits, target)
@@ -565,26 +580,20 @@ class CommandSmoother:
         ``d`` is this tick's input increment, already added to ``ax.w``.  While the design
         slews (a hoist), a new pipeline starts only once the design frequency has moved by
         ``RETUNE_STEP`` or has held still for ``RETUNE_SETTLE_S``, so a hoist starts tens of
-        pipelines, not one a tick; at rest the design in force is always exact.  With ``warp``
-        (the look-ahead) one warped pipeline takes every increment, each with the taps of the
-        course now; it gives way to a plain one when the hoist is still again.
+        pipelines, not one a tick; at rest the design in force is always exact.  An axis with
+        the look-ahead (``warp``) has its own retune, :meth:`_look_ahead`.
         """
+        if warp:
+            return self._look_ahead(ax, kernel, d)
         last = ax.pipelines[-1] if ax.pipelines else None
-        if warp and last is not None and last.warped and _same_design(last.kernel, kernel):
-            ax.kernel = kernel
-            if d != 0.0:
-                last.retap(self._tick, self._warped_taps(kernel))
-                ax.delay = last.delay_ticks * self._dt
-            return 0.0
-        if kernel is ax.kernel and last is not None and last.warped == warp:
+        if kernel is ax.kernel and last is not None and not last.warped:
             return 0.0  # nothing changed (the common case, every tick)
         extra = 0.0
         if last is None:  # from bypass / pass-through / start: carry the remaining gap
             extra = (ax.w - d) - ax.y
-        elif not (warp or last.warped) and not self._retune_due(ax, kernel):
+        elif not last.warped and not self._retune_due(ax, kernel):
             return 0.0
-        ax.pipelines.append(Pipeline(kernel, self.config.rate_hz,
-                                     self._warped_taps(kernel) if warp else None))
+        ax.pipelines.append(Pipeline(kernel, self.config.rate_hz))
         ax.kernel = kernel
         ax.pending = None
         ax.delay = ax.pipelines[-1].delay_ticks * self._dt
@@ -607,10 +616,8 @@ class CommandSmoother:
     # ----------------------------------------------------------------------------- look-ahead
     def _hoist_course(self) -> tuple[float, float, float] | None:
         """The hoist's velocity now, the held command it slews to [m/s] and its acceleration
-        limit [m/s^2]; None without ``hoist_axis``, with the hoist still or a stale length."""
+        limit [m/s^2]; None with the hoist still."""
         h = self._hoist
-        if h < 0 or self._stale():
-            return None
         deadband, vmax, step = self._limits[h]
         target = 0.0 if self._timed_out or self._halted else self._command[h]
         target = 0.0 if -deadband <= target <= deadband else min(max(target, -vmax), vmax)
@@ -619,23 +626,108 @@ class CommandSmoother:
             return None
         return velocity, target, step / self._dt
 
-    def _warped_taps(self, kernel: Kernel) -> FloatArray:
-        """``kernel``'s taps warped along the cable's course the hoist command predicts."""
+    def _look_ahead(self, ax: _Axis, kernel: Kernel, d: float) -> float:
+        """The look-ahead's retune (docs/theory.md 4.6): one warped pipeline carries every
+        increment, each warped along the course in force; what is pending is re-placed when the
+        hoist leaves the course it was placed along.  Returns the extra increment, as
+        :meth:`_retune`."""
         cfg = self.config
-        fir_kernel, taps = self._fir
-        if fir_kernel is not kernel:
-            taps = fir_taps(kernel, cfg.rate_hz)
-            self._fir = (kernel, taps)
-        if self._course is None:  # only called while the hoist moves
-            return taps
-        velocity, target, accel = self._course
+        t = self._tick
+        last = ax.pipelines[-1] if ax.pipelines else None
+        fresh = last is None or not last.warped or not _same_design(last.kernel, kernel)
+        pending = np.zeros(0) if fresh or last is None else last.pending(t)
+        ax.kernel = kernel
+        if not (fresh or d != 0.0 or pending.size):
+            return 0.0  # nothing on its way, nothing new (a hoist at rest)
+        taps, w_design = self._taps_of(kernel)
+        reach = w_design * (taps.size - 1) / cfg.rate_hz  # phase the next increment spans [rad]
+        swing = self._on_course(ax, reach)
+        old = None
+        if swing is None:
+            swing, old = self._new_plan(ax, reach, pending)
+        key = (t, id(taps), ax.plan_t0, ax.plan_hoist, float(ax.plan[0]))
+        if old is None and self._warp_memo[0] == key:
+            warped = self._warp_memo[1]  # synchronised axes on the same plan: the same taps
+        else:
+            warped = warp_taps(taps, w_design, cfg.rate_hz, swing)
+            self._warp_memo = (key, warped)
+        if old is not None and last is not None:
+            last.place(t, replan(pending, old, swing, warped))
+        extra = 0.0
+        if fresh:
+            extra = (ax.w - d) - ax.y if last is None else 0.0
+            ax.pipelines.append(Pipeline(kernel, cfg.rate_hz, warped))
+            ax.pending = None
+        elif d != 0.0:
+            ax.pipelines[-1].retap(t, warped)
+        ax.delay = ax.pipelines[-1].delay_ticks * self._dt
+        return extra
+
+    def _taps_of(self, kernel: Kernel) -> tuple[FloatArray, float]:
+        """The taps of the first kernel of this design seen, and the plant frequency [rad/s] they
+        were designed for: a warp moves taps by their phase, so one design serves every length."""
+        key = (kernel.name, len(kernel.factors), kernel.damping_ratio)
+        found = self._design_taps.get(key)
+        if found is None:
+            length = self._lengths[0] + self.config.rigging_offset_m
+            found = (fir_taps(kernel, self.config.rate_hz), math.sqrt(G / length))
+            self._design_taps[key] = found
+        return found
+
+    def _on_course(self, ax: _Axis, reach: float) -> Swing | None:
+        """The swing along ``ax``'s plan from now, if the hoist still follows that plan (the same
+        held command, the velocity it predicted, the length within ``REPLAN_M``) and the plan
+        reaches ``reach`` [rad] ahead; None otherwise."""
+        k = self._tick - ax.plan_t0
+        swing = ax.plan_swing
+        if swing is None or k >= ax.plan.size or (self._course is None) != (
+                ax.plan_hoist is None) or abs(
+                ax.plan[k] - self._lengths[0] - self.config.rigging_offset_m) > REPLAN_M:
+            return None
+        if self._course is not None and ax.plan_hoist is not None:
+            velocity, target, accel = ax.plan_hoist
+            if (target, accel) != self._course[1:] or abs(float(slewed(
+                    velocity, target, accel, np.array(k * self._dt))) - self._course[0]) > 1e-9:
+                return None
+        if swing.phase[-1] - swing.phase[k] < reach:
+            return None
+        return Swing(swing.phase[k:], swing.amplitude[k:], swing.w0)
+
+    def _new_plan(self, ax: _Axis, reach: float, pending: FloatArray
+                  ) -> tuple[Swing, Swing | None]:
+        """Make ``ax``'s plan the course predicted from now, twice as far as its swing must
+        reach: ``reach`` [rad], and the phase of what is pending along the old plan.  Returns
+        the new swing and, with something pending, the old one from now (both from the same
+        state)."""
+        cfg = self.config
         offset = cfg.rigging_offset_m
-        length, hi = self._lengths[0] + offset, cfg.max_length_m + offset
-        course = hoist_course(length, velocity, target, accel, rate_hz=cfg.rate_hz,
-                              ticks=course_ticks(taps, length, hi),
-                              lo_m=cfg.min_length_m + offset, hi_m=hi,
-                              horizon_s=cfg.hoist_horizon_s)
-        return warp_taps(taps, course)
+        length = self._lengths[0] + offset
+        lo, hi = cfg.min_length_m + offset, cfg.max_length_m + offset
+        w0 = math.sqrt(G / length)
+        old = self._old_swing(ax, pending.size, w0) if pending.size else None
+        if old is not None:
+            reach = max(reach, float(old.phase[-1]))
+        ticks = max(math.ceil(1.25 * reach / w0 * cfg.rate_hz), pending.size, 16)
+        while True:
+            course = (np.full(2 * ticks + 1, length) if self._course is None else
+                      hoist_course(length, *self._course, rate_hz=cfg.rate_hz, ticks=2 * ticks,
+                                   lo_m=lo, hi_m=hi))
+            swing = swing_solution(course, cfg.rate_hz)
+            if swing.phase[ticks] >= reach:
+                break
+            ticks *= 2  # a lowered load swings slower: the kernel stretches
+        ax.plan, ax.plan_hoist, ax.plan_swing, ax.plan_t0 = course, self._course, swing, self._tick
+        return swing, old
+
+    def _old_swing(self, ax: _Axis, size: int, w0: float) -> Swing:
+        """The swing from now along the plan what is pending was placed along, ``size`` ticks,
+        from the state of frequency ``w0`` (the new plan's, so both start alike)."""
+        k = min(self._tick - ax.plan_t0, max(ax.plan.size - 1, 0))
+        old = ax.plan[k:k + size] if ax.plan.size else np.zeros(0)
+        if old.size < size:
+            fill = old[-1] if old.size else self._lengths[0] + self.config.rigging_offset_m
+            old = np.concatenate((old, np.full(size - old.size, fill)))
+        return swing_solution(old, self.config.rate_hz, w0)
 
     # ----------------------------------------------------------------------------- tuning
     def _slew_lengths(self) -> None:
@@ -759,7 +851,7 @@ class CommandSmoother:
                 stop_position=self._stop_position(ax) if feedback else math.nan,
                 distance_to_go=(ax.move_end - self._moved(ax)) if ax.move else 0.0,
                 holding=ax.hold,
-                look_ahead=bool(ax.pipelines) and ax.pipelines[-1].warped))
+                look_ahead=i in self._warpable and self._course is not None))
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
                             release_pending=self._release_pending, halted=self._halted,
                             idle=self.idle, length_param_ignored=self._length_param_ignored,

@@ -24,7 +24,8 @@ each increment has passed).  Impulse shapers scatter their few taps directly.  D
 all their taps, O(taps) per changed input; damped designs are short (flexible links), so this is
 one case whose cost grows with the kernel.  The other is the look-ahead while the hoist moves
 (docs/theory.md 4.6): one tap stage whose taps are replaced (:meth:`Pipeline.retap`) before each
-increment, warped along the cable's predicted course, so each increment leaves with its own.
+increment, warped along the cable's predicted course, so each increment leaves with its own; what
+is pending can be re-placed (:meth:`Pipeline.place`) when the course changes.
 """
 
 from __future__ import annotations
@@ -101,7 +102,7 @@ class _TapStage:
         nz = np.flatnonzero(taps)
         self.offsets = nz
         self.weights = taps[nz]
-        self.c = float(np.dot(nz, self.weights) / self.weights.sum())
+        self.c = float(np.dot(nz.astype(np.float64), self.weights) / self.weights.sum())
 
     @property
     def support(self) -> int:
@@ -116,6 +117,25 @@ class _TapStage:
             ring[ticks % support] = self.ring[ticks % self.size]
             self.ring, self.size = ring, support
         self._set(taps)
+
+    def pending(self, t: int) -> FloatArray:
+        """Output increments still to come at ticks t, t + 1, ... up to the last one."""
+        if t > self.until:
+            return np.zeros(0)
+        return self.ring[np.arange(t, self.until + 1) % self.size]
+
+    def place(self, t: int, pending: FloatArray) -> None:
+        """``pending`` becomes what is to come at ticks t, t + 1, ...; the moments follow (about
+        tick t - 1, as between two steps)."""
+        if pending.size + 2 > self.size:
+            self.size = pending.size + 2
+            self.ring = np.zeros(self.size)
+        else:
+            self.ring[:] = 0.0
+        self.ring[np.arange(t, t + pending.size) % self.size] = pending
+        self.until = t + pending.size - 1
+        self.q0 = float(pending.sum())
+        self.q1 = float(np.dot(np.arange(1, pending.size + 1), pending))
 
     def push(self, t: int, d: float) -> None:
         self.ring[(t + self.offsets) % self.size] += d * self.weights
@@ -179,14 +199,28 @@ class Pipeline:
         self.tails = [sum(s.support - 1 for s in st[j:]) for j in range(len(st))]
         self.after = [sum(s.c for s in st[j + 1:]) for j in range(len(st))]
 
-    def retap(self, t: int, taps: FloatArray) -> None:
-        """A warped pipeline's taps for the increments pushed from tick ``t`` on."""
+    def _warped_stage(self) -> _TapStage:
         stage = self.stages[0]
         if not (self.warped and isinstance(stage, _TapStage)):
-            msg = 'only a warped pipeline takes new taps'
+            msg = 'only a warped pipeline takes new taps or re-placed output'
             raise TypeError(msg)
-        stage.retap(t, taps)
+        return stage
+
+    def retap(self, t: int, taps: FloatArray) -> None:
+        """A warped pipeline's taps for the increments pushed from tick ``t`` on."""
+        self._warped_stage().retap(t, taps)
         self._place()
+
+    def pending(self, t: int) -> FloatArray:
+        """A warped pipeline's output increments still to come at ticks t, t + 1, ... (call
+        between steps: before :meth:`step` of tick ``t``)."""
+        return self._warped_stage().pending(t)
+
+    def place(self, t: int, pending: FloatArray) -> None:
+        """Replace what a warped pipeline has still to emit from tick ``t`` on (between steps)."""
+        stage = self._warped_stage()
+        stage.place(t, pending)
+        self.busy_until = stage.until
 
     @property
     def delay_ticks(self) -> float:
