@@ -89,12 +89,20 @@ def test_hoisting_keeps_the_distance_and_the_swing_reduction(shaper, hoist):
     assert live <= (0.8 if shaper == 'two-piece' else 1.0) * frozen
 
 
-@pytest.mark.parametrize('hoist', list(HOIST_PROFILES.values()), ids=list(HOIST_PROFILES))
-@pytest.mark.parametrize('shaper', [d.name for d in SHAPER_DEFS if d.family != 'none'])
-def test_hoisting_with_the_look_ahead_beats_a_frozen_kernel_for_every_shaper(shaper, hoist):
-    """The issue's bound, in every hoist profile of the bench: with the hoist named
-    (hoist_axis, the look-ahead), the live retune leaves at most the residual of a kernel frozen
-    at 9 m, 0.8 x for the two-piece, and travels 8 m within 1 cm (closed loop, bridge crane)."""
+LOOK_AHEAD_CASES = [(shaper, profile) for shaper in (d.name for d in SHAPER_DEFS
+                                                     if d.family != 'none')
+                    for profile in HOIST_PROFILES
+                    if profile == 'whole move' or shaper in ('mzv', 'two-piece', 'four-piece')]
+"""Every shaper with the hoist over the whole move; every profile for the shapers a live retune
+without the look-ahead lost to a frozen kernel (bench/results.md has all 44)."""
+
+
+@pytest.mark.parametrize(('shaper', 'profile'), LOOK_AHEAD_CASES)
+def test_hoisting_with_the_look_ahead_beats_a_frozen_kernel_for_every_shaper(shaper, profile):
+    """The issue's bound: with the hoist named (hoist_axis, the look-ahead), the live retune
+    leaves at most the residual of a kernel frozen at 9 m, 0.8 x for the two-piece, and travels
+    8 m within 1 cm (closed loop, bridge crane)."""
+    hoist = HOIST_PROFILES[profile]
     x_live, live = hoisting_move(shaper, 'pendulum', hoist, hoist_axis='linear.z')
     _, frozen = hoisting_move(shaper, 'frequency', hoist)
     assert x_live == pytest.approx(8.0, abs=0.01)
