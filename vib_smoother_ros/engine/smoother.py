@@ -211,7 +211,8 @@ class CommandSmoother:
         self._course: tuple[float, float, float] | None = None  # hoist (v, target, accel) now
         self._look = False  # the look-ahead acts this tick (configured, length not stale)
         self._design_taps: dict[tuple[object, ...], tuple[FloatArray, float]] = {}
-        self._warp_memo: tuple[object, FloatArray] = ((), np.ones(1))  # axes alike, one tick
+        # the last warp: design taps, plan swing, plan key, warped taps (identity-compared)
+        self._warp_memo: tuple[object, object, object, FloatArray] = (None, None, None, np.ones(1))
         self.config = config
         self._lengths = [config.cable_length_m, config.second_length_m]
         self.reconfigure(config)
@@ -645,12 +646,17 @@ class CommandSmoother:
         old = None
         if swing is None:
             swing, old = self._new_plan(ax, reach, pending)
-        key = (t, id(taps), ax.plan_t0, ax.plan_hoist, float(ax.plan[0]))
-        if old is None and self._warp_memo[0] == key:
-            warped = self._warp_memo[1]  # synchronised axes on the same plan: the same taps
+        # on a still cable the warp is the same at every tick of a plan; while the hoist moves,
+        # synchronised axes on the same plan share it within a tick
+        key = (None if ax.plan_hoist is None else t, ax.plan_t0, ax.plan_hoist, float(ax.plan[0]))
+        memo = self._warp_memo
+        if old is None and memo[0] is taps and memo[1] is ax.plan_swing and memo[2] == key:
+            warped = memo[3]
+        elif old is None and memo[0] is taps and ax.plan_hoist is not None and memo[2] == key:
+            warped = memo[3]  # another axis's plan, made alike at the same tick
         else:
             warped = warp_taps(taps, w_design, cfg.rate_hz, swing)
-            self._warp_memo = (key, warped)
+            self._warp_memo = (taps, ax.plan_swing, key, warped)
         if old is not None and last is not None:
             last.place(t, replan(pending, old, swing, warped))
         extra = 0.0

@@ -130,6 +130,12 @@ def _placed(at: FloatArray, weight: FloatArray, size: int = 0) -> FloatArray:
             + np.bincount(lower + 1, weight * frac, n))
 
 
+def _trimmed(x: FloatArray) -> FloatArray:
+    """``x`` without its trailing zeros."""
+    nz = np.flatnonzero(x)
+    return x[:nz[-1] + 1] if nz.size else x[:0]
+
+
 def _with_sum(x: FloatArray, total: float) -> FloatArray:
     """``x`` with its largest entry moved so that it sums to ``total`` (to the rounding of a
     pairwise sum: these arrays run to tens of thousands of taps, too many for ``math.fsum`` in a
@@ -151,7 +157,7 @@ def warp_taps(taps: FloatArray, w_design: float, rate_hz: float, swing: Swing) -
     at = np.interp(swing.phase[0] + w_design * np.arange(taps.size) / rate_hz, swing.phase,
                    grid)
     weight = taps * swing.amplitude[0] / np.interp(at, grid, swing.amplitude)
-    out = np.trim_zeros(_placed(at, weight), 'b')
+    out = _trimmed(_placed(at, weight))
     return _with_sum(out / out.sum(), 1.0)
 
 
@@ -166,6 +172,6 @@ def replan(pending: FloatArray, old: Swing, new: Swing, unit: FloatArray) -> Flo
                   unit.size)
     total = float(pending.sum())
     out[:unit.size] += (total - float(out.sum())) * unit
-    return np.trim_zeros(_with_sum(out, total), 'b')
+    return _trimmed(_with_sum(out, total))
 
 
