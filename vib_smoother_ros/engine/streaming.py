@@ -190,11 +190,11 @@ class Pipeline:
             self.stages.append(_BoxStage(spec, size) if isinstance(spec, tuple)
                                else _TapStage(spec, size))
         self.busy_until = -1
-        # ticks until an increment entering stage j has left the last stage, and the centroid
-        # [ticks] of the stages after stage j
-        self._place()
+        self._measure_stages()
 
-    def _place(self) -> None:
+    def _measure_stages(self) -> None:
+        """Per stage: ticks until an increment entering it has left the last stage, and the
+        centroid [ticks] of the stages after it."""
         st = self.stages
         self.tails = [sum(s.support - 1 for s in st[j:]) for j in range(len(st))]
         self.after = [sum(s.c for s in st[j + 1:]) for j in range(len(st))]
@@ -209,7 +209,7 @@ class Pipeline:
     def retap(self, t: int, taps: FloatArray) -> None:
         """A warped pipeline's taps for the increments pushed from tick ``t`` on."""
         self._warped_stage().retap(t, taps)
-        self._place()
+        self._measure_stages()
 
     def pending(self, t: int) -> FloatArray:
         """A warped pipeline's output increments still to come at ticks t, t + 1, ... (call
