@@ -56,6 +56,7 @@ from vib_smoother_ros.shaping.lookahead import (
     replan,
     slewed,
     swing_solution,
+    warm_up,
     warp_taps,
 )
 from vib_smoother_ros.types import AXES, NS_PER_S, G
@@ -332,6 +333,8 @@ class CommandSmoother:
         self._warpable = frozenset(
             axis for axis, tuning in zip(config.shaped, config.tunings, strict=True)
             if self._hoist >= 0 and tuning.name in WARPED_TUNINGS and config.lead_time_s == 0.0)
+        if self._warpable:
+            warm_up()
         for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
             m = self._measured[k]
             lo, hi = self._length_range(k)

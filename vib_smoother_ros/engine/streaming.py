@@ -89,7 +89,7 @@ class _BoxStage:
 class _TapStage:
     """Any other factor: its non-zero taps scattered into a ring of pending output increments."""
 
-    __slots__ = ('c', 'offsets', 'q0', 'q1', 'ring', 'size', 'until', 'weights')
+    __slots__ = ('c', 'offsets', 'q0', 'q1', 'ring', 'size', 'taps', 'until', 'weights')
 
     def __init__(self, taps: FloatArray, size: int) -> None:
         self.size = size
@@ -99,6 +99,7 @@ class _TapStage:
         self._set(taps)
 
     def _set(self, taps: FloatArray) -> None:
+        self.taps = taps
         nz = np.flatnonzero(taps)
         self.offsets = nz
         self.weights = taps[nz]
@@ -208,8 +209,10 @@ class Pipeline:
 
     def retap(self, t: int, taps: FloatArray) -> None:
         """A warped pipeline's taps for the increments pushed from tick ``t`` on."""
-        self._warped_stage().retap(t, taps)
-        self._measure_stages()
+        stage = self._warped_stage()
+        if taps is not stage.taps:  # the same warp (a still cable): nothing to redo
+            stage.retap(t, taps)
+            self._measure_stages()
 
     def pending(self, t: int) -> FloatArray:
         """A warped pipeline's output increments still to come at ticks t, t + 1, ... (call

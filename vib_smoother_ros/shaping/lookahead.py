@@ -107,6 +107,12 @@ def _free_solution(course_m: FloatArray, dt: float, w0: float
     return z
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the free solution now: at construction, not at the
+    first hoist, where it would stall a tick for seconds."""
+    _free_solution(np.array([4.0, 4.1, 4.2]), 0.01, 1.0)
+
+
 def swing_solution(course_m: FloatArray, rate_hz: float, w0: float | None = None) -> Swing:
     """:math:`z` along ``course_m`` from the state of frequency ``w0`` [rad/s] (default: the
     course's own at tick 0; module docstring); in closed form on a still cable at that
