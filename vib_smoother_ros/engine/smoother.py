@@ -212,8 +212,8 @@ class CommandSmoother:
         self._course: tuple[float, float, float] | None = None  # hoist (v, target, accel) now
         self._look = False  # the look-ahead acts this tick (configured, length not stale)
         self._design_taps: dict[tuple[object, ...], tuple[FloatArray, float]] = {}
-        # the last warp: design taps, plan swing, plan key, warped taps (identity-compared)
-        self._warp_memo: tuple[object, object, object, FloatArray] = (None, None, None, np.ones(1))
+        # the last warp: its design taps (compared by identity), its course's key, the taps
+        self._warp_memo: tuple[object, object, FloatArray] = (None, None, np.ones(1))
         self.config = config
         self._lengths = [config.cable_length_m, config.second_length_m]
         self.reconfigure(config)
@@ -653,13 +653,11 @@ class CommandSmoother:
         # synchronised axes on the same plan share it within a tick
         key = (None if ax.plan_hoist is None else t, ax.plan_t0, ax.plan_hoist, float(ax.plan[0]))
         memo = self._warp_memo
-        if old is None and memo[0] is taps and memo[1] is ax.plan_swing and memo[2] == key:
-            warped = memo[3]
-        elif old is None and memo[0] is taps and ax.plan_hoist is not None and memo[2] == key:
-            warped = memo[3]  # another axis's plan, made alike at the same tick
+        if old is None and memo[0] is taps and memo[1] == key:
+            warped = memo[2]
         else:
             warped = warp_taps(taps, w_design, cfg.rate_hz, swing)
-            self._warp_memo = (taps, ax.plan_swing, key, warped)
+            self._warp_memo = (taps, key, warped)
         if old is not None and last is not None:
             last.place(t, replan(pending, old, swing, warped))
         extra = 0.0
