@@ -186,7 +186,7 @@ def hoisting_move(shaper: str, tuning: str, hoist: tuple[float, float], *,
     """0.8 m/s for an 8 m move of a bridge crane (planar) while the hoist shortens the cable
     9 m -> 4 m over ``hoist`` (start, duration) [s], in closed loop; ``tuning`` 'pendulum' retunes
     live from the plant's cable, 'frequency' keeps the kernel of 9 m; ``hoist_axis`` 'linear.z'
-    adds the look-ahead (default horizon).  Returns the trolley's travel [m] and the residual
+    adds the look-ahead.  Returns the trolley's travel [m] and the residual
     swing [rad].  The hoist (passed through, not shaped) may move at
     2 m/s and 2 m/s^2, so that every profile's 5 m are hoisted in its time; a run whose cable does
     not end at 4 m is an error, not a row."""
