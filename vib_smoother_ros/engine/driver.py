@@ -372,12 +372,12 @@ class Driver:
         """Diagnostics when due: every ``DIAGNOSTICS_PERIOD_S``, and on a change of state at most
         every ``DIAGNOSTICS_MIN_GAP_S`` (a 1 kHz length stream never floods /diagnostics)."""
         last = self._last_diag_ns
+        elapsed = (now_ns - last) / NS_PER_S if last is not None and now_ns >= last else None
+        if elapsed is not None and elapsed < DIAGNOSTICS_MIN_GAP_S:
+            return None  # (the marker is not even looked at: most ticks end here)
         marker = self.engine.state_marker
-        if last is not None and now_ns >= last:
-            elapsed = (now_ns - last) / NS_PER_S
-            if elapsed < DIAGNOSTICS_MIN_GAP_S or (elapsed < DIAGNOSTICS_PERIOD_S
-                                                   and marker == self._last_marker):
-                return None
+        if elapsed is not None and elapsed < DIAGNOSTICS_PERIOD_S and marker == self._last_marker:
+            return None
         self._last_marker = marker
         self._last_diag_ns = now_ns
         return self.diagnostics(now_ns)

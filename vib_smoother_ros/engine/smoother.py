@@ -639,16 +639,21 @@ class CommandSmoother:
         t = self._tick
         last = ax.pipelines[-1] if ax.pipelines else None
         fresh = last is None or not last.warped or not _same_design(last.kernel, kernel)
-        pending = np.zeros(0) if fresh or last is None else last.pending(t)
+        busy = not fresh and last is not None and last.emitting(t)
         ax.kernel = kernel
-        if not (fresh or d != 0.0 or pending.size):
+        if not (fresh or d != 0.0 or busy):
             return 0.0  # nothing on its way, nothing new (a hoist at rest)
         taps, w_design = self._taps_of(kernel)
         reach = w_design * (taps.size - 1) / cfg.rate_hz  # phase the next increment spans [rad]
         swing = self._on_course(ax, reach)
         old = None
+        pending = np.zeros(0)
         if swing is None:
+            if busy and last is not None:
+                pending = last.pending(t)
             swing, old = self._new_plan(ax, reach, pending)
+        elif not fresh and d == 0.0:
+            return 0.0  # on course with nothing new: what is pending stays where it is
         # on a still cable the warp is the same at every tick of a plan; while the hoist moves,
         # synchronised axes on the same plan share it within a tick
         key = (None if ax.plan_hoist is None else t, ax.plan_t0, ax.plan_hoist, float(ax.plan[0]))

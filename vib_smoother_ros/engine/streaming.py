@@ -219,6 +219,11 @@ class Pipeline:
         between steps: before :meth:`step` of tick ``t``)."""
         return self._warped_stage().pending(t)
 
+    def emitting(self, t: int) -> bool:
+        """Whether a warped pipeline has output still to come at tick ``t`` or later (between
+        steps; :meth:`pending` not empty)."""
+        return self._warped_stage().until >= t
+
     def place(self, t: int, pending: FloatArray) -> None:
         """Replace what a warped pipeline has still to emit from tick ``t`` on (between steps)."""
         stage = self._warped_stage()
