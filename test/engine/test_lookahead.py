@@ -266,6 +266,24 @@ def test_diagnostics_say_when_the_look_ahead_is_in_force():
     assert not any(still[10:])
 
 
+def test_without_a_measured_length_the_look_ahead_stays_off():
+    """No length stream: the engine cannot know where the hoisted cable is, so it designs at
+    cable_length_m like an engine without hoist_axis (the same output, bit for bit) and says so;
+    the first measurement turns the look-ahead on."""
+    cfg = {**TRAVEL, 'shaper': 'zv'}
+    look = CommandSmoother(SmootherConfig.from_mapping({**cfg, 'hoist_axis': 'linear.z'}))
+    plain = CommandSmoother(SmootherConfig.from_mapping(cfg))
+    for k in range(int(12 * RATE)):
+        stamp = k * 20_000_000
+        for eng in (look, plain):
+            eng.set_command(stamp, [0.8 if k < 10 * RATE else 0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+        assert_array_equal(look.tick(stamp), plain.tick(stamp))
+        assert not look.status().axes[0].look_ahead
+    look.set_length(stamp + 20_000_000, 4.0)
+    look.tick(stamp + 20_000_000)
+    assert look.status().axes[0].look_ahead
+
+
 def test_commissioned_zv_and_mzv_leave_under_one_percent_while_hoisting_on_the_bridge_crane():
     """The commissioning payoff with the hoist in the move: bridge crane with a 0.8 m hook the
     rigging offset accounts for, 9 m -> 4 m during an 8 m move, closed loop on the nonlinear

@@ -131,8 +131,9 @@ class SmootherConfig:
                                'more pieces only; 0 for none [s]', lo=0.0, hi=10.0)
     hoist_axis: str = param('', 'Twist axis that commands the hoist, up positive (the cable '
                             'shortens), passed through; with it, pendulum-tuned axes place their '
-                            'kernels along the cable\'s course the hoist command predicts '
-                            '(docs/theory.md 4.6); "" for none', choices=('', *AXES))
+                            'kernels along the cable\'s course the hoist command predicts, '
+                            'while a measured cable length is live (docs/theory.md 4.6); "" for '
+                            'none', choices=('', *AXES))
     conserve_distance: bool = param(True, 'correct the travel that live retunes would add or '
                                     'lose, so each axis stops where its limited command '
                                     'integrates to')

@@ -27,8 +27,9 @@ Per tick, per axis (docs/theory.md 4):
 * **Retune**: lengths, shaper, damping or mode may change at any tick; later increments use the
   new kernel, earlier ones finish with theirs, so the output never steps and reaches the input
   exactly.
-* **Look-ahead** (``hoist_axis``): while the hoist moves, each increment of a pendulum-tuned axis
-  leaves with the kernel warped along the cable's course its command predicts
+* **Look-ahead** (``hoist_axis``): while the hoist moves and a measured length is live, each
+  increment of a pendulum-tuned axis leaves with the kernel warped along the cable's course its
+  command predicts
   (:mod:`~vib_smoother_ros.shaping.lookahead`, docs/theory.md 4.6).
 * **Stop prediction**: per axis, the distance the drive still travels if the command went to zero
   now, exact from the pending moments of the pipelines (:meth:`_stop_distance`).
@@ -210,7 +211,7 @@ class CommandSmoother:
         self._kernel_cache: dict[tuple[object, ...], Kernel] = {}
         self._last_design: tuple[object, dict[int, Kernel]] = (None, {})  # per-tick memo
         self._course: tuple[float, float, float] | None = None  # hoist (v, target, accel) now
-        self._look = False  # the look-ahead acts this tick (configured, length not stale)
+        self._look = False  # the look-ahead acts this tick (configured, a length measured, fresh)
         self._design_taps: dict[tuple[object, ...], tuple[FloatArray, float]] = {}
         # the last warp: its design taps (compared by identity), its course's key, the taps
         self._warp_memo: tuple[object, object, FloatArray] = (None, None, np.ones(1))
@@ -415,7 +416,7 @@ class CommandSmoother:
             return np.zeros(6)
         self._slew_lengths()
         kernels = self._kernels()
-        self._look = bool(self._warpable) and not self._stale()
+        self._look = bool(self._warpable) and self.length_live
         self._course = self._hoist_course() if self._look else None
         t = self._tick
         stopping = self._timed_out or self._halted
