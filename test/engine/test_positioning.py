@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vib_smoother_ros.engine.config import SmootherConfig
-from vib_smoother_ros.engine.moves import trapezoid_duration_s
+from vib_smoother_ros.engine.moves import trapezoid, trapezoid_duration_s
 from vib_smoother_ros.engine.smoother import CommandSmoother
 from vib_smoother_ros.shaping.designs import SHAPERS
 
@@ -193,3 +193,37 @@ def test_infeasible_moves_are_refused_with_a_reason(call, value, feedback, why):
     assert st_.refused_moves == 1
     assert why in st_.last_refusal
     assert st_.axes[0].distance_to_go == 0.0
+
+
+def test_a_move_longer_than_the_longest_planned_is_refused_at_once():
+    """A wild move_by (1e9 m) is refused with its duration, never planned tick by tick (the
+    planning loop would hold the tick for hours)."""
+    eng = engine(shaper='zv')
+    reason = eng.move_by(0, 1e9)
+    assert 'longer than the longest move planned' in reason
+    assert eng.status().refused_moves == 1
+    assert eng.tick(0)[0] == 0.0
+
+
+@settings(max_examples=150, deadline=None)
+@given(distance=st.floats(1e-6, 50.0), sign=st.sampled_from([1.0, -1.0]),
+       vmax=st.floats(0.05, 3.0), amax=st.floats(0.05, 5.0),
+       dt=st.sampled_from([0.001, 0.002, 0.01, 0.02, 1 / 30]))
+def test_the_move_profile_is_the_shortest_within_the_limits(distance, sign, vmax, amax, dt):
+    """By definition (docs/theory.md 4.5): N is the fewest ticks whose envelope
+    min(vmax, k a dt, (N + 1 - k) a dt) holds the distance, the samples stay under it, and they
+    add up to the distance."""
+    d = sign * distance
+    samples = trapezoid(d, vmax, amax, dt)
+    n, a = len(samples), amax * dt
+
+    def envelope_area(m):
+        return math.fsum(min(vmax, k * a, (m + 1 - k) * a) for k in range(1, m + 1))
+
+    assert envelope_area(n) >= distance / dt
+    assert n == 1 or envelope_area(n - 1) < distance / dt
+    p = np.array(samples)
+    env = np.minimum(vmax, np.minimum(np.arange(1, n + 1) * a, np.arange(n, 0, -1) * a))
+    assert np.all(np.sign(p) == sign)
+    assert np.all(np.abs(p) <= env * (1 + 1e-9) + 1e-12)
+    assert math.fsum(samples) * dt == pytest.approx(d, rel=1e-12, abs=1e-15)

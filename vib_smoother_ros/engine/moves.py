@@ -13,15 +13,28 @@ form).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Final
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from vib_smoother_ros.types import FloatArray
 
 
 class MoveError(ValueError):
     """A target move is infeasible; the message says why."""
 
 
+MAX_MOVE_TICKS: Final = 1_000_000
+"""The longest move planned [ticks] (2.8 h at 100 Hz); planning it takes about 0.1 s."""
+
+
 def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: float = 0.0
               ) -> list[float]:
     """Velocity samples, one per tick, of the fastest move of ``distance`` [m or rad].
+
+    O(N) in the N ticks of the move, in array operations: the tick count is found in closed form
+    and checked against the envelope's exact sum.
 
     Parameters
     ----------
@@ -37,7 +50,8 @@ def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: fl
     Raises
     ------
     MoveError
-        For a non-finite distance, a moving axis or limits that allow no motion.
+        For a non-finite distance, a moving axis, limits that allow no motion, or a move longer
+        than ``MAX_MOVE_TICKS``.
     """
     if not math.isfinite(distance):
         raise MoveError(f'distance {distance!r} is not finite')
@@ -47,30 +61,46 @@ def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: fl
         raise MoveError('the axis is still moving; a move starts from rest')
     if distance == 0.0:
         return []
+    longest = MAX_MOVE_TICKS * dt
+    if trapezoid_duration_s(distance, vmax, amax) > longest:
+        raise MoveError(f'a move of {distance:.6g} takes '
+                        f'{trapezoid_duration_s(distance, vmax, amax):.6g} s at these limits, '
+                        f'longer than the longest move planned ({longest:.6g} s, '
+                        f'{MAX_MOVE_TICKS} ticks)')
     a = amax * dt
     area = abs(distance) / dt  # sum of the samples
-    # fewest ticks N whose envelope holds the area: triangle sum a*m^2 (N = 2m - 1), then cruise
-    m = max(1, math.ceil(math.sqrt(area / a)))
-    n = 2 * m - 1
-    while _envelope_area(n, vmax, a) < area:
-        n += 1
-    while n > 1 and _envelope_area(n - 1, vmax, a) >= area:
-        n -= 1
-    b = sorted(min(vmax, k * a, (n + 1 - k) * a) for k in range(1, n + 1))
-    below = 0.0
-    for j, bj in enumerate(b):  # area(h) = sum of the b below h + h * (count at or above h)
-        h = (area - below) / (n - j)
-        if h <= bj:
-            break
-        below += bj
-    samples = [math.copysign(min(h, min(vmax, k * a, (n + 1 - k) * a)), distance)
-               for k in range(1, n + 1)]
+    n = _fewest_ticks(area, vmax, a)
+    b = _envelope(n, vmax, a)
+    ordered = np.sort(b)  # area(h) = sum of the b below h + h * (count at or above h)
+    below = np.concatenate(([0.0], np.cumsum(ordered)[:-1]))
+    heights = (area - below) / (n - np.arange(n))
+    fits = heights <= ordered
+    h = float(heights[int(np.argmax(fits)) if fits.any() else n - 1])
+    samples = np.copysign(np.minimum(h, b), distance)
     samples[n // 2] += distance / dt - math.fsum(samples)  # the last bits on the peak
-    return samples
+    return samples.tolist()
 
 
-def _envelope_area(n: int, vmax: float, a: float) -> float:
-    return math.fsum(min(vmax, k * a, (n + 1 - k) * a) for k in range(1, n + 1))
+def _envelope(n: int, vmax: float, a: float) -> FloatArray:
+    """The envelope of an n-tick move: min(vmax, k a, (n + 1 - k) a), k = 1 ... n."""
+    k = np.arange(1, n + 1)
+    return np.minimum(vmax, np.minimum(k * a, (n + 1 - k) * a))
+
+
+def _fewest_ticks(area: float, vmax: float, a: float) -> int:
+    """The fewest ticks whose envelope holds ``area``: from the closed form of the envelope's
+    sum (a triangle a m^2 for n = 2m - 1 ticks, or ramps of p = vmax / a ticks and a cruise),
+    then stepped to the exact (fsum) bound, a tick or two."""
+    p = math.floor(vmax / a)
+    if area <= a * p * p:  # a triangle
+        n = max(1, 2 * math.ceil(math.sqrt(area / a)) - 1)
+    else:
+        n = 2 * p + max(0, math.ceil((area - a * p * (p + 1)) / vmax))
+    while math.fsum(_envelope(n, vmax, a)) < area:
+        n += 1
+    while n > 1 and math.fsum(_envelope(n - 1, vmax, a)) >= area:
+        n -= 1
+    return n
 
 
 def trapezoid_duration_s(distance: float, vmax: float, amax: float) -> float:
