@@ -90,6 +90,18 @@ def test_sensitivity_band_and_plot(tmp_path):
     (('design', 'ei', '--frequency', '1', '--vtol', '1.2'), 'vtol'),
     (('design', 'three-piece', '--frequency', '1', '--damping', '0.5'), 'no solution above'),
     (('sensitivity', 'zv', '--frequency', '1', '--level', '2'), 'level'),
+    (('design', 'zv', '--cable-length', '5', '--rigging-offset', '-10'), '--rigging-offset'),
+    (('design', 'two-piece', '--frequency', '1e-9'), 'outside [0.01, 100.0]'),
+    (('design', 'zv', '--frequency', 'abc'), 'invalid float value'),  # argparse's own, one line
+    (('design', 'zv'), 'is required'),
+    (('sensitivity', 'zv', '--frequency', '1', '--plot', 's.txt'), 'suffix'),
+    (('move', '--distance', 'nan', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity', '1',
+      '--max-acceleration', '0.5', '--output', 'm.csv'), 'finite'),
+    (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
+      '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
+    (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
+    (('play', ROOT / 'bags' / 'full_speed', '--remap', '/cmd_vel:=bad//name'), 'not a topic'),
+    (('view', '--topics', 'bad topic', '--port', '0'), 'not a topic name'),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):
     """Bad input: exit code 2 and a one-line message naming the problem, never a traceback."""
@@ -256,6 +268,49 @@ def test_outputs_are_never_replaced_without_overwrite(tmp_path):
     assert src.read_text().startswith('t,linear.x')
     run('filter', 'zv', '--frequency', '1', '--input', src, '--output', dst, '--overwrite')
     assert dst.read_text().startswith('t,linear.x')
+
+
+def test_no_output_replaces_or_lands_inside_an_input(tmp_path):
+    """Inputs are more than the main one: the params file, a compared log, a bag's own files;
+    each is refused as an output even with --overwrite, and left as it was.  A plot is an
+    output like any other, and a bad compared log leaves nothing written."""
+    src, params = tmp_path / 'in.csv', tmp_path / 'bc.yaml'
+    write_log(src, [(k * 0.05, 0.5 if k < 20 else 0.0) for k in range(40)], 't,linear.x')
+    params.write_text((ROOT / 'config' / 'bridge_crane.yaml').read_text())
+    kept = params.read_text()
+    one_line_error(run('filter', '--params', params, '--input', src, '--output', params,
+                       '--overwrite', check=False), 'is an input')
+    one_line_error(run('simulate', 'bridge_crane', '--params', params, '--input', src,
+                       '--output', params, '--overwrite', check=False), 'is an input')
+    other = tmp_path / 'other.csv'
+    other.write_text(src.read_text())
+    one_line_error(run('simulate', 'bridge_crane', '--input', src, '--compare', other,
+                       '--plot', tmp_path / 'p.png', '--output', other, '--overwrite',
+                       check=False), 'is an input')
+    assert params.read_text() == kept
+    assert other.read_text() == src.read_text()
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    for f in (ROOT / 'bags' / 'full_speed').iterdir():
+        (bag / f.name).write_bytes(f.read_bytes())
+    inside = bag / 'full_speed.mcap'
+    one_line_error(run('report', bag, '--plot', bag / 'plot.png', check=False), 'inside the input')
+    one_line_error(run('report', bag, '--plot', inside.with_suffix('.png'), '--overwrite',
+                       check=False), 'inside the input')
+    assert sorted(p.name for p in bag.iterdir()) == ['full_speed.mcap', 'metadata.yaml']
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('t,linear.x\n0,abc\n')
+    out = tmp_path / 'state.csv'
+    one_line_error(run('simulate', 'bridge_crane', '--input', src, '--compare', bad, '--plot',
+                       tmp_path / 'q.png', '--output', out, check=False), 'bad.csv')
+    assert not out.exists() and not (tmp_path / 'q.png').exists()
+    png = tmp_path / 'keep.png'
+    png.write_bytes(b'precious')
+    one_line_error(run('sensitivity', 'zv', '--frequency', '1', '--plot', png, check=False),
+                   '--overwrite')
+    assert png.read_bytes() == b'precious'
+    run('sensitivity', 'zv', '--frequency', '1', '--plot', png, '--overwrite')
+    assert png.read_bytes()[:4] == b'\x89PNG'
 
 
 def test_replay_refuses_to_delete_or_replace_a_folder(tmp_path):

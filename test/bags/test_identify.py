@@ -157,3 +157,7 @@ def test_unsuitable_bags_are_one_line_errors(tmp_path):
     p = cli('identify', tmp_path / 'missing')
     assert p.returncode == 2
     assert p.stderr.count('\n') == 1, p.stderr
+    with pytest.raises(IdentifyError, match='no length topic /nosuch'):  # named: must be there
+        identify([short], length_topic='/nosuch')
+    with pytest.raises(IdentifyError, match='a cable length is std_msgs/msg/Float64'):
+        identify([short], length_topic='/cmd_vel_smoothed')

@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 
     from vib_smoother_ros.types import FloatArray
 
+DEFAULT_LENGTH_TOPIC: Final = '/cable_length'  # read when the bag has it
 SETTLE_S: Final = 0.25  # after a command change, the drives settle (5 x a 0.05 s velocity loop)
 MIN_SEGMENT_S: Final = 4.0  # shortest stretch of steady command worth fitting [s]
 LENGTH_STEADY_M: Final = 0.05  # the cable may wander this much (+0.5 %) within a segment
@@ -157,15 +158,26 @@ def _twist_reader(msgtype: str | None) -> Callable[[bytes], tuple[float, ...]]:
 
 
 def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
-                 length_topic: str, command_topic: str | None, axis: str) -> _Signals:
+                 length_topic: str | None, command_topic: str | None, axis: str) -> _Signals:
     """Stream one bag's swing, length, drive and operator commands into arrays.
+
+    ``length_topic`` None reads ``/cable_length`` if the bag has it (a machine without a cable
+    has none); a named one must be there.
 
     Raises
     ------
     IdentifyError
-        When the swing topic is missing, of an unsupported type, or lacks the joint.
+        When the swing topic is missing, of an unsupported type, or lacks the joint; when a named
+        length or command topic is missing, or the length topic is not std_msgs/Float64.
     """
     topics = bag_topics(bag)
+    if length_topic is None:
+        length_topic = DEFAULT_LENGTH_TOPIC
+    elif length_topic not in topics:
+        raise IdentifyError(f'{bag}: no length topic {length_topic} (has {", ".join(topics)})')
+    if length_topic in topics and topics[length_topic] != codec.FLOAT64:
+        raise IdentifyError(f'{bag}: {length_topic} is {topics[length_topic]}; a cable length '
+                            f'is {codec.FLOAT64}')
     if swing_topic not in topics:
         raise IdentifyError(f'{bag}: no swing topic {swing_topic} (has {", ".join(topics)}); '
                             'name it with --swing-topic TOPIC[:JOINT]')
@@ -266,7 +278,7 @@ def free_segments(t_command: FloatArray, command: FloatArray, t_end: float
 
 
 def identify(bags: Sequence[str | Path], *, swing_topic: str = '/joint_states',
-             swing_joint: str | None = None, length_topic: str = '/cable_length',
+             swing_joint: str | None = None, length_topic: str | None = None,
              command_topic: str | None = None, axis: str = 'linear.x',
              progress: Callable[[float], None] | None = None) -> Identification:
     """Identify the swing of one axis from the bags (module docstring).

@@ -19,6 +19,8 @@ Writing never loses data (README, "Outputs"):
 
 * an existing output is refused unless ``overwrite`` is given, and then only a rosbag2 directory
   is replaced, never any other file or folder;
+* an output that is an input, lies inside an input folder (a bag's own files) or holds an input
+  is refused, with or without ``overwrite``;
 * the bag is built in a staging folder beside the output and moved into place only when complete:
   an interrupted or failed run leaves nothing, and only a complete output replaces an old one.
 """
@@ -284,8 +286,8 @@ def check_output(path: str | Path, *, overwrite: bool, inputs: Iterable[str | Pa
     Raises
     ------
     BagError
-        When the output is an input, exists without ``overwrite``, or is not a ``kind`` that
-        may be replaced.
+        When the output is, is inside or holds an input, exists without ``overwrite``, or is not
+        a ``kind`` that may be replaced.
     """
     out = Path(path)
     for src in inputs:
@@ -293,6 +295,10 @@ def check_output(path: str | Path, *, overwrite: bool, inputs: Iterable[str | Pa
         if (s.exists() and out.exists() and os.path.samefile(s, out)) or (
                 out.resolve() == s.resolve()):
             raise BagError(f'{out}: the output is an input; choose another output')
+        if s.is_dir() and out.resolve().is_relative_to(s.resolve()):
+            raise BagError(f'{out}: the output is inside the input {s}; choose another output')
+        if s.resolve().is_relative_to(out.resolve()):
+            raise BagError(f'{out}: the output holds the input {s}; choose another output')
     if out.exists():
         if not overwrite:
             raise BagError(f'{out}: exists; give --overwrite to replace it')

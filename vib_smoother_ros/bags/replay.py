@@ -111,7 +111,7 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
     stamped = settings.use_stamped
     counts = {'inputs': 0}
 
-    with open_writer(out_bag, overwrite=overwrite, inputs=[in_bag]) as w:
+    with open_writer(out_bag, overwrite=overwrite, inputs=[in_bag, params_file]) as w:
         w.set_metadata('vib_smoother.replay_of', str(in_bag))
 
         def on_input(stamp: int, kind: str, payload: object) -> None:

@@ -236,7 +236,7 @@ def format_report(rep: Report) -> str:
     return '\n'.join(lines)
 
 
-def plot_report(rep: Report, png: str | Path) -> None:
+def plot_report(rep: Report, path: str | Path) -> None:
     """Command in and out, swing (signed) and, if it changes, cable length over time, with the
     residual, delay and stop distance of each move annotated; units on every axis.  Long bags
     are drawn from min/max envelopes, with a per-move residual chart beneath."""
@@ -303,5 +303,5 @@ def plot_report(rep: Report, png: str | Path) -> None:
         title += f'; residual swing reduced by {100 * float(np.mean(red[0])):.1f} % (mean)'
     ax_cmd.set_title(title)
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -7,7 +7,14 @@ import sys
 from typing import TYPE_CHECKING
 
 from vib_smoother_ros.bags.replay import MAX_GAP_S
-from vib_smoother_ros.cli.common import CliError, add_output_arguments, progress_bar
+from vib_smoother_ros.cli.common import (
+    CliError,
+    add_output_arguments,
+    plot_file,
+    progress_bar,
+    topic_names,
+    write_plot,
+)
 from vib_smoother_ros.plants.registry import PLANT_NAMES
 
 if TYPE_CHECKING:
@@ -70,15 +77,14 @@ def run_replay(args: argparse.Namespace) -> None:
 
 def run_report(args: argparse.Namespace) -> None:
     """Print the per-move report; optionally plot."""
-    from vib_smoother_ros.bags.io import staged
     from vib_smoother_ros.bags.report import format_report, plot_report, report
 
+    plot_file(args.plot, overwrite=args.overwrite, inputs=[args.bag])
     with progress_bar(args, 'report') as bar:
         rep = report(args.bag, progress=bar)
     if args.plot:
-        with staged(args.plot, overwrite=args.overwrite, inputs=[args.bag]) as tmp:
-            plot_report(rep, tmp.with_suffix('.png'))
-            tmp.with_suffix('.png').rename(tmp)
+        write_plot(args.plot, lambda path: plot_report(rep, path), overwrite=args.overwrite,
+                   inputs=[args.bag])
     print(json.dumps(rep.summary) if args.json else format_report(rep))
     if args.plot and not args.json:
         print(f'plot written to {args.plot}')
@@ -98,6 +104,9 @@ def run_play(args: argparse.Namespace) -> None:
         if not sep:
             raise CliError(f'--remap takes FROM:=TO, got {item!r}')
         remap[src] = dst
+    topic_names('--remap', [*remap, *remap.values()])
+    topic_names('--topics', args.topics)
+    topic_names('--play-topics', args.play_topics or [])
     result = play(args.bag, rate=args.rate, clock=args.clock, record=args.record,
                   record_topics=args.topics, play_topics=args.play_topics, remap=remap,
                   overwrite=args.overwrite)

@@ -5,14 +5,17 @@ from __future__ import annotations
 import math
 import sys
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING
 
+from vib_smoother_ros.engine.config import SmootherConfig
+from vib_smoother_ros.params import ParamError, specs_of
 from vib_smoother_ros.shaping.designs import DERIVATIVES, SHAPER_NAMES, design
 from vib_smoother_ros.shaping.tuning import pendulum_hz
 
 if TYPE_CHECKING:
     import argparse
-    from collections.abc import Callable, Iterator
+    from collections.abc import Callable, Iterable, Iterator
 
     from vib_smoother_ros.shaping.kernels import Kernel
 
@@ -43,14 +46,22 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
 
 
 def design_frequency_hz(args: argparse.Namespace) -> float:
-    """The design frequency from ``--frequency`` or ``--cable-length`` [Hz]."""
+    """The design frequency from ``--frequency`` or ``--cable-length`` [Hz], each option inside
+    the range of the smoother parameter it stands for (``frequency_hz``, ``cable_length_m``,
+    ``rigging_offset_m``)."""
     if args.frequency is not None:
-        if not (math.isfinite(args.frequency) and args.frequency > 0.0):
-            raise CliError(f'--frequency must be positive, got {args.frequency}')
-        return float(args.frequency)
-    if not (math.isfinite(args.cable_length) and args.cable_length > 0.0):
-        raise CliError(f'--cable-length must be positive, got {args.cable_length}')
-    return pendulum_hz(length_m=args.cable_length, rigging_offset_m=args.rigging_offset)
+        return _as_param(args.frequency, 'frequency_hz', '--frequency')
+    return pendulum_hz(length_m=_as_param(args.cable_length, 'cable_length_m', '--cable-length'),
+                       rigging_offset_m=_as_param(args.rigging_offset, 'rigging_offset_m',
+                                                  '--rigging-offset'))
+
+
+def _as_param(value: float, name: str, option: str) -> float:
+    spec = next(s for s in specs_of(SmootherConfig) if s.name == name)
+    try:
+        return float(spec.coerce(value))  # type: ignore[arg-type]
+    except ParamError as err:
+        raise CliError(f'{option}: {err}') from None
 
 
 def kernel_from_args(args: argparse.Namespace, shaper: str | None = None) -> Kernel:
@@ -66,11 +77,72 @@ def positive_rate(rate: float) -> float:
     return rate
 
 
-def add_output_arguments(p: argparse.ArgumentParser) -> None:
-    """``--overwrite`` and ``--quiet``, shared by every command that writes or takes long."""
+def plot_file(path: str | None, *, overwrite: bool, inputs: Iterable[str | Path] = ()
+              ) -> str | None:
+    """A ``--plot`` file name, checked before any work: its suffix names the format (``.png``,
+    ``.pdf``, ``.svg`` ...), one matplotlib writes, and it may be written (the output rules)."""
+    if path is None:
+        return None
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from vib_smoother_ros.bags.io import check_output
+
+    check_output(path, overwrite=overwrite, inputs=inputs, kind='file')
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if Path(path).suffix.lstrip('.').lower() not in formats:
+        raise CliError(f'--plot {path}: the suffix names the figure\'s format; use one of '
+                       + ' '.join(f'.{f}' for f in sorted(formats)))
+    return path
+
+
+def distinct_outputs(**outputs: str | None) -> None:
+    """Refuse two options naming the same file (``--output x --plot x``); names are the options
+    without dashes."""
+    seen: dict[Path, str] = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise CliError(f'--{seen[key]} and --{option} name the same file {path}')
+        seen[key] = option
+
+
+def topic_names(option: str, names: Iterable[str]) -> None:
+    """Refuse any of ``names`` that is not a ROS topic name (rclpy's rules; a relative name is
+    checked as it resolves in the root namespace)."""
+    from rclpy.exceptions import InvalidTopicNameException
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    for name in names:
+        try:
+            validate_full_topic_name(name if name.startswith('/') else f'/{name}')
+        except InvalidTopicNameException as err:
+            why = str(err).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
+            raise CliError(f'{option}: {name!r} is not a topic name: {why}') from None
+
+
+def add_overwrite_argument(p: argparse.ArgumentParser) -> None:
+    """``--overwrite``, for every command that writes a file."""
     p.add_argument('--overwrite', action='store_true',
                    help='replace an existing output (never an input)')
+
+
+def add_output_arguments(p: argparse.ArgumentParser) -> None:
+    """``--overwrite`` and ``--quiet``, shared by every command that writes and takes long."""
+    add_overwrite_argument(p)
     p.add_argument('--quiet', action='store_true', help='no progress bar')
+
+
+def write_plot(path: str, draw: Callable[[Path], None], *, overwrite: bool,
+               inputs: Iterable[str | Path] = ()) -> None:
+    """Draw a figure into ``path`` by the output rules (a staging name, ``--overwrite``, never
+    an input); ``draw`` saves it to the path it is given, whose suffix is ``path``'s."""
+    from vib_smoother_ros.bags.io import staged
+
+    with staged(path, overwrite=overwrite, inputs=inputs) as tmp:
+        draw(tmp)
 
 
 @contextmanager

@@ -10,8 +10,11 @@ import numpy as np
 from vib_smoother_ros.cli.common import (
     CliError,
     add_design_arguments,
+    add_overwrite_argument,
     kernel_from_args,
+    plot_file,
     positive_rate,
+    write_plot,
 )
 from vib_smoother_ros.shaping.analysis import insensitivity_band, sensitivity_curve
 from vib_smoother_ros.shaping.discretize import fir_taps, taps_delay_s
@@ -37,9 +40,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--max-ratio', type=float, default=5.0,
                    help='largest omega/omega_m examined (default 5)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
-    p.add_argument('--plot', metavar='FILE.png', help='write sensitivity curves to a PNG')
+    p.add_argument('--plot', metavar='FILE.png', help='write sensitivity curves to a figure')
     p.add_argument('--compare', default=DEFAULT_COMPARE,
                    help=f'shapers drawn beside it in the plot (default {DEFAULT_COMPARE})')
+    add_overwrite_argument(p)
     p.set_defaults(func=run_sensitivity)
 
 
@@ -77,6 +81,7 @@ def run_sensitivity(args: argparse.Namespace) -> None:
         raise CliError(f'--level must be in (0, 1), got {args.level}')
     if not 1.0 < args.max_ratio <= 50.0:
         raise CliError(f'--max-ratio must be in (1, 50], got {args.max_ratio}')
+    plot_file(args.plot, overwrite=args.overwrite)
     kernel = kernel_from_args(args)
     try:
         band = insensitivity_band(kernel, level=args.level, max_ratio=args.max_ratio)
@@ -88,8 +93,10 @@ def run_sensitivity(args: argparse.Namespace) -> None:
         from vib_smoother_ros.plots import plot_sensitivity
 
         names = [args.shaper] + [s for s in args.compare.split(',') if s and s != args.shaper]
-        plot_sensitivity([kernel_from_args(args, n) for n in names], args.plot,
-                         level=args.level, max_ratio=args.max_ratio)
+        kernels = [kernel_from_args(args, n) for n in names]
+        write_plot(args.plot, lambda path: plot_sensitivity(
+            kernels, str(path), level=args.level, max_ratio=args.max_ratio),
+            overwrite=args.overwrite)
     if args.json:
         print(json.dumps({'shaper': kernel.name, 'frequency_hz': kernel.frequency_hz,
                           'damping': kernel.damping_ratio, 'level': args.level,

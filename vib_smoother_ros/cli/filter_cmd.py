@@ -102,7 +102,8 @@ def run_filter(args: argparse.Namespace) -> None:
     t0 = info.t_first
     end = offline_end_ns(round((info.t_last - t0) * NS_PER_S), config)
     cols = [AXES.index(c) for c in info.columns]
-    with staged(args.output, overwrite=args.overwrite, inputs=[args.input]) as tmp, \
+    inputs = [p for p in (args.input, args.params) if p]
+    with staged(args.output, overwrite=args.overwrite, inputs=inputs) as tmp, \
             tmp.open('w', newline='') as fh, progress_bar(args, 'filter') as bar:
         out = csv.writer(fh)
         out.writerow(['t', *info.columns])

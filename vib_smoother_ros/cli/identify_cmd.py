@@ -9,8 +9,15 @@ from typing import TYPE_CHECKING
 
 import yaml
 
-from vib_smoother_ros.bags.io import staged
-from vib_smoother_ros.cli.common import CliError, add_output_arguments, progress_bar
+from vib_smoother_ros.bags.io import check_output, staged
+from vib_smoother_ros.cli.common import (
+    CliError,
+    add_output_arguments,
+    distinct_outputs,
+    plot_file,
+    progress_bar,
+    write_plot,
+)
 from vib_smoother_ros.types import AXES
 
 if TYPE_CHECKING:
@@ -27,8 +34,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--swing-topic', default='/joint_states', metavar='TOPIC[:JOINT]',
                    help='swing: sensor_msgs/JointState (joint, default swing_x for linear.x), '
                    'std_msgs/Float64 [rad] or sensor_msgs/Imu (default /joint_states)')
-    p.add_argument('--length-topic', default='/cable_length', metavar='TOPIC',
-                   help='cable length, std_msgs/Float64 [m] (default /cable_length)')
+    p.add_argument('--length-topic', metavar='TOPIC',
+                   help='cable length, std_msgs/Float64 [m] (default /cable_length, if the bag '
+                   'has it)')
     p.add_argument('--command-topic', metavar='TOPIC',
                    help='drive command, Twist (default /cmd_vel_smoothed, else /cmd_vel)')
     p.add_argument('--axis', default='linear.x', choices=AXES, help='the moving axis')
@@ -47,6 +55,10 @@ def run_identify(args: argparse.Namespace) -> None:
     topic, _, joint = args.swing_topic.partition(':')
     if not topic.startswith('/'):
         raise CliError(f'--swing-topic must be an absolute topic, got {args.swing_topic!r}')
+    distinct_outputs(output=args.output, plot=args.plot)
+    plot_file(args.plot, overwrite=args.overwrite, inputs=args.bags)
+    if args.output:  # checked before the work, written after it
+        check_output(args.output, overwrite=args.overwrite, inputs=args.bags, kind='file')
     outputs = [o for o in (args.output, args.plot) if o]
     with progress_bar(args, 'identify') as bar:
         ident = identify(args.bags, swing_topic=topic, swing_joint=joint or None,
@@ -56,9 +68,8 @@ def run_identify(args: argparse.Namespace) -> None:
         with staged(args.output, overwrite=args.overwrite, inputs=args.bags) as tmp:
             tmp.write_text(params_text(ident, args.bags))
     if args.plot:
-        with staged(args.plot, overwrite=args.overwrite, inputs=args.bags) as tmp:
-            plot_identification(ident, str(tmp.with_suffix('.png')))
-            tmp.with_suffix('.png').rename(tmp)
+        write_plot(args.plot, lambda path: plot_identification(ident, str(path)),
+                   overwrite=args.overwrite, inputs=args.bags)
     if args.json:
         print(json.dumps(ident.as_json()))
         return

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 from importlib.metadata import PackageNotFoundError, version
+from typing import NoReturn
 
 from vib_smoother_ros.bags.io import BagError
 from vib_smoother_ros.cli import (
@@ -42,9 +43,16 @@ def _quiet(_unraisable: object) -> None:
     """An unraisable-exception hook that prints nothing (see :func:`main`)."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line like every other user error (exit 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The full parser with every subcommand registered."""
-    parser = argparse.ArgumentParser(
+    """The full parser with every subcommand registered (subparsers take its class)."""
+    parser = _Parser(
         prog='vib-smoother', description='Swing-free command shaping for cranes and flexible '
         'systems (Huang 2023): design, analyse and run input shapers and command smoothers.')
     parser.add_argument('--version', action='version', version=f'%(prog)s {_version()}')

@@ -18,7 +18,10 @@ from vib_smoother_ros.cli.common import (
     add_design_arguments,
     add_output_arguments,
     design_frequency_hz,
+    distinct_outputs,
+    plot_file,
     positive_rate,
+    write_plot,
 )
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver
@@ -113,14 +116,22 @@ def _run_log(plant: Plant, path: str) -> tuple[np.ndarray, np.ndarray, list[np.n
 
 
 def run_simulate(args: argparse.Namespace) -> None:
-    """Simulate, write the state CSV through a staging name, optionally plot."""
+    """Simulate (and the compared log), then write the state CSV and the plot through staging
+    names: a bad compared log or plot name leaves nothing written."""
+    distinct_outputs(output=args.output, plot=args.plot)
+    inputs = [p for p in (args.input, args.params, args.compare) if p]
+    plot_file(args.plot, overwrite=args.overwrite, inputs=inputs)
     plant = plant_from_args(args)
     info = csvlog.scan(args.input)
     if info.has_length:
         print(f'vib-smoother simulate: note: the {csvlog.LENGTH} column of {args.input} is '
               f'ignored; {plant.name} simulates its own hoist', file=sys.stderr)
     t, cmd, xs = _run_log(plant, args.input)
-    with staged(args.output, overwrite=args.overwrite, inputs=[args.input]) as tmp, \
+    runs = [(Path(args.input).stem, t, cmd, np.array([plant.swing(x) for x in xs]))]
+    if args.plot and args.compare:
+        t2, cmd2, xs2 = _run_log(plant, args.compare)
+        runs.append((Path(args.compare).stem, t2, cmd2, np.array([plant.swing(x) for x in xs2])))
+    with staged(args.output, overwrite=args.overwrite, inputs=inputs) as tmp, \
             tmp.open('w', newline='') as fh:
         w = csv.writer(fh)
         names = list(plant.joints(xs[0], cmd[0]))
@@ -130,16 +141,12 @@ def run_simulate(args: argparse.Namespace) -> None:
             w.writerow([f'{tk:.6f}', *(f'{joints[n][0]:.9g}' for n in names),
                         *(f'{joints[n][1]:.9g}' for n in names), f'{plant.swing(x):.9g}'])
     print(f'{plant.name}: {len(t)} samples over {t[-1] - t[0]:.3g} s, peak swing '
-          f'{max(plant.swing(x) for x in xs):.4g}; state written to {args.output}')
+          f'{float(runs[0][3].max()):.4g}; state written to {args.output}')
     if args.plot:
         from vib_smoother_ros.plots import plot_runs
 
-        runs = [(Path(args.input).stem, t, cmd, np.array([plant.swing(x) for x in xs]))]
-        if args.compare:
-            t2, cmd2, xs2 = _run_log(plant, args.compare)
-            runs.append((Path(args.compare).stem, t2, cmd2,
-                         np.array([plant.swing(x) for x in xs2])))
-        plot_runs(runs, args.plot, title=f'{plant.name}')
+        write_plot(args.plot, lambda path: plot_runs(runs, str(path), title=plant.name),
+                   overwrite=args.overwrite, inputs=inputs)
         print(f'plot written to {args.plot}')
 
 
@@ -165,6 +172,8 @@ def run_modes(args: argparse.Namespace) -> None:
 def run_move(args: argparse.Namespace) -> None:
     """The command a move_by gives, through the one driver, written as t, linear.x."""
     rate = positive_rate(args.rate)
+    if not math.isfinite(args.distance):
+        raise CliError(f'--distance must be finite, got {args.distance}')
     for name in ('max_velocity', 'max_acceleration'):
         v = getattr(args, name)
         if not (math.isfinite(v) and v > 0.0):

@@ -91,7 +91,8 @@ def run_sweep(args: argparse.Namespace) -> None:
         smoother_from_files([args.params], overrides=dict(combo))
     results: dict[int, list[dict[str, Any]]] = {}
     interrupted = False
-    with staged(args.output, overwrite=args.overwrite, inputs=bags, kind='bag') as out, \
+    with staged(args.output, overwrite=args.overwrite, inputs=[*bags, args.params],
+                kind='bag') as out, \
             progress_bar(args, f'sweep ({len(todo)} runs)') as bar:
 
         def done(job: Job, rows: list[dict[str, Any]]) -> None:

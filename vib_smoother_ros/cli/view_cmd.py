@@ -29,8 +29,10 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> None:
     """Run the view; its own exit code (0 after Ctrl-C, 2 if it cannot serve) ends the CLI."""
+    from vib_smoother_ros.cli.common import topic_names
     from vib_smoother_ros.nodes.view import serve
 
+    topic_names('--topics', args.topics)
     code = serve(port=args.port, host=args.host, topics=args.topics)
     if code:
         sys.exit(code)
