@@ -303,7 +303,8 @@ def test_no_output_replaces_or_lands_inside_an_input(tmp_path):
     out = tmp_path / 'state.csv'
     one_line_error(run('simulate', 'bridge_crane', '--input', src, '--compare', bad, '--plot',
                        tmp_path / 'q.png', '--output', out, check=False), 'bad.csv')
-    assert not out.exists() and not (tmp_path / 'q.png').exists()
+    assert not out.exists()
+    assert not (tmp_path / 'q.png').exists()
     png = tmp_path / 'keep.png'
     png.write_bytes(b'precious')
     one_line_error(run('sensitivity', 'zv', '--frequency', '1', '--plot', png, check=False),

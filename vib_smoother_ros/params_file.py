@@ -111,7 +111,12 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
     out = Loaded()
     origin: dict[str, str] = {}
     for path in files:
-        for section, params in read(path):
+        sections = read(path)
+        if not any(_applies(section, node, namespace)[0] for section, _ in sections):
+            out.warnings.append(f'{path}: no section applies to {node} (sections: '
+                                f'{", ".join(s for s, _ in sections) or "none"}); its '
+                                'parameters keep their defaults')
+        for section, params in sections:
             applies, own = _applies(section, node, namespace)
             if not applies:
                 continue

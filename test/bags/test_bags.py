@@ -355,6 +355,22 @@ def test_malformed_params_files_are_one_line_errors(tmp_path, content):
     assert str(params) in proc.stderr
 
 
+@pytest.mark.parametrize(('content', 'sections'), [('', 'none'),
+                                                   ('plant:\n  ros__parameters: {}\n', 'plant')])
+def test_a_params_file_without_the_smoother_is_said(tmp_path, content, sections):
+    """An empty file, or one for another node only, is no error (a ROS params file may serve
+    other nodes), but a command reading it says that nothing in it applies."""
+    from vib_smoother_ros.engine.settings import smoother_from_files
+
+    params = tmp_path / 'p.yaml'
+    params.write_text(content)
+    _, _, warnings = smoother_from_files([params])
+    assert warnings == [f'{params}: no section applies to smoother (sections: {sections}); its '
+                        'parameters keep their defaults']
+    _, _, warnings = smoother_from_files([ROOT / 'config' / 'bridge_crane.yaml'])
+    assert warnings == []
+
+
 def test_interrupted_replay_leaves_nothing(tmp_path):
     """Ctrl-C during replay: exit 130, a one-line note, no output and no staging folder."""
     import signal
