@@ -80,7 +80,10 @@ class RawMessage(NamedTuple):
 
 
 def _one_line(path: Path, err: BaseException, what: str) -> BagError:
-    return BagError(f'{path}: {what} ({type(err).__name__}: {err})'.splitlines()[0])
+    """``what`` went wrong with the bag at ``path``, and the library's reason (or, when it gives
+    none, as a MemoryError from a wild record length does, the kind of error)."""
+    why = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
+    return BagError(f'{path}: {what} ({why})'.splitlines()[0])
 
 
 def bag_topics(path: str | Path) -> dict[str, str]:
