@@ -77,23 +77,20 @@ def positive_rate(rate: float) -> float:
     return rate
 
 
-def plot_file(path: str | None, *, overwrite: bool, inputs: Iterable[str | Path] = ()
-              ) -> str | None:
-    """A ``--plot`` file name, checked before any work: its suffix names the format (``.png``,
+def plot_file(path: str | None, *, overwrite: bool, inputs: Iterable[str | Path] = ()) -> None:
+    """Check a ``--plot`` file name before any work: its suffix names the format (``.png``,
     ``.pdf``, ``.svg`` ...), one matplotlib writes, and it may be written (the output rules)."""
     if path is None:
-        return None
+        return
     from matplotlib.backend_bases import FigureCanvasBase
 
     from vib_smoother_ros.bags.io import check_output
-
-    check_output(path, overwrite=overwrite, inputs=inputs, kind='file')
 
     formats = FigureCanvasBase.get_supported_filetypes()
     if Path(path).suffix.lstrip('.').lower() not in formats:
         raise CliError(f'--plot {path}: the suffix names the figure\'s format; use one of '
                        + ' '.join(f'.{f}' for f in sorted(formats)))
-    return path
+    check_output(path, overwrite=overwrite, inputs=inputs, kind='file')
 
 
 def distinct_outputs(**outputs: str | None) -> None:

@@ -61,12 +61,10 @@ def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: fl
         raise MoveError('the axis is still moving; a move starts from rest')
     if distance == 0.0:
         return []
-    longest = MAX_MOVE_TICKS * dt
-    if trapezoid_duration_s(distance, vmax, amax) > longest:
-        raise MoveError(f'a move of {distance:.6g} takes '
-                        f'{trapezoid_duration_s(distance, vmax, amax):.6g} s at these limits, '
-                        f'longer than the longest move planned ({longest:.6g} s, '
-                        f'{MAX_MOVE_TICKS} ticks)')
+    longest, takes = MAX_MOVE_TICKS * dt, trapezoid_duration_s(distance, vmax, amax)
+    if takes > longest:
+        raise MoveError(f'a move of {distance:.6g} takes {takes:.6g} s at these limits, longer '
+                        f'than the longest move planned ({longest:.6g} s, {MAX_MOVE_TICKS} ticks)')
     a = amax * dt
     area = abs(distance) / dt  # sum of the samples
     n = _fewest_ticks(area, vmax, a)
