@@ -284,6 +284,35 @@ def test_without_a_measured_length_the_look_ahead_stays_off():
     assert look.status().axes[0].look_ahead
 
 
+@pytest.mark.parametrize('drift', ['noise', 'ramp'])
+def test_a_wandering_length_with_the_hoist_still_lets_the_output_reach_exactly_zero(drift):
+    """hoist_axis set, the hoist never commanded, the measured length wandering (3 mm of noise
+    at 10 Hz, or a hoist moved by other means at 0.2 m/s): nothing is re-placed, so after the
+    operator lets go the output drains to exactly zero, as without hoist_axis.  (Re-placing at
+    every drift of more than REPLAN_M kept a residue of 1e-16 m/s in flight for as long as the
+    length moved, and cost a replan a tick.)"""
+    rng = np.random.default_rng(0)
+    rest = {}
+    for hoist in ('linear.z', ''):
+        eng = CommandSmoother(SmootherConfig.from_mapping({
+            **TRAVEL, 'shaper': 'two-piece', 'hoist_axis': hoist, 'length_timeout_s': 1.0}))
+        length = 9.0
+        for k in range(int(40 * RATE)):
+            stamp = k * 20_000_000
+            if k < 3 * RATE:
+                eng.set_command(stamp, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+            length += 0.2 / RATE if drift == 'ramp' else 0.0
+            if k % 5 == 0:
+                eng.set_length(stamp, length + (0.003 * rng.standard_normal()
+                                                if drift == 'noise' else 0.0))
+            out = eng.tick(stamp)
+            if out[0] != 0.0 or not eng.idle:
+                rest[hoist] = k / RATE
+        assert eng.output[0] == 0.0
+        assert eng.idle
+    assert rest['linear.z'] <= rest[''] + 0.5
+
+
 def test_commissioned_zv_and_mzv_leave_under_one_percent_while_hoisting_on_the_bridge_crane():
     """The commissioning payoff with the hoist in the move: bridge crane with a 0.8 m hook the
     rigging offset accounts for, 9 m -> 4 m during an 8 m move, closed loop on the nonlinear

@@ -650,7 +650,10 @@ class CommandSmoother:
         old = None
         pending = np.zeros(0)
         if swing is None:
-            if busy and last is not None:
+            # the hoist was and is still: a measured length that wanders (noise, a hoist moved by
+            # other means) is no course to follow; what is pending stays where it is, like the
+            # plain engine's, and drains to exactly the held input
+            if busy and last is not None and not (ax.plan_hoist is None and self._course is None):
                 pending = last.pending(t)
             swing, old = self._new_plan(ax, reach, pending)
         elif not fresh and d == 0.0:
