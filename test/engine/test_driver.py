@@ -198,3 +198,19 @@ def test_offline_run_equals_calling_the_driver():
             d.command(k * P, [float(cmds[k // 5]), 0, 0, 0, 0, 0])
         ref.append(d.tick(k * P).command[0])
     assert got == ref
+
+
+@pytest.mark.parametrize(('call', 'why'), [
+    (lambda d: d.reconfigure(0, SmootherConfig.from_mapping({'rate_hz': 50.0})), 'rate_hz'),
+    (lambda d: d.position(0, 6, 1.0), 'axis 6'), (lambda d: d.position(0, -1, 1.0), 'axis -1'),
+    (lambda d: d.move(0, 6, 1.0), 'axis 6'), (lambda d: d.length(0, 5.0, 2), 'index 2'),
+    (lambda d: d.submit(0, 'position', (7, 0.0)), 'axis 7')])
+def test_inputs_the_tick_could_not_apply_are_refused_at_the_call(call, why):
+    """An axis or length index out of range, a new tick rate: ValueError from the input method,
+    never an exception out of a later tick (axis -1 once moved angular.z)."""
+    d = Driver(SmootherConfig.from_mapping({}))
+    with pytest.raises(ValueError, match=why):
+        call(d)
+    for k in range(3):
+        assert np.all(d.tick(k * d.period_ns).command == 0.0)
+    assert d.stats.faults == 0

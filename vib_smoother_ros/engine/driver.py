@@ -153,7 +153,26 @@ class Driver:
 
     # ----------------------------------------------------------------------------- inputs
     def _push(self, stamp_ns: int, kind: str, payload: Any) -> None:
+        self._check(kind, payload)
         heapq.heappush(self._queue, (int(stamp_ns), _RANK[kind], next(self._seq), kind, payload))
+
+    def _check(self, kind: str, payload: Any) -> None:
+        """Refuse at once what the tick could not apply: an axis or length index out of range,
+        a new tick rate (it is fixed when the driver is made).  Values are the engine's to judge
+        (it refuses non-finite ones and counts them).
+
+        Raises
+        ------
+        ValueError
+            Naming the input and what is wrong with it.
+        """
+        if kind in ('position', 'move') and payload[0] not in range(len(AXES)):
+            raise ValueError(f'{kind}: axis {payload[0]!r} is not an axis index 0-{len(AXES) - 1}')
+        if kind == 'length' and payload[1] not in (0, 1):
+            raise ValueError(f'length: index {payload[1]!r} is not 0 (hook cable) or 1 (rigging)')
+        if kind == 'config' and payload.rate_hz != self.config.rate_hz:
+            raise ValueError(f'reconfigure: rate_hz is fixed at {self.config.rate_hz:g} Hz, got '
+                             f'{payload.rate_hz:g}')
 
     def command(self, stamp_ns: int, vector: Sequence[float]) -> None:
         """An operator command (6-vector, Twist order) received at ``stamp_ns``."""
@@ -187,7 +206,8 @@ class Driver:
         Raises
         ------
         ValueError
-            For an unknown kind, or ``estop``.
+            For an unknown kind, ``estop``, or a payload the tick could not apply
+            (:meth:`_check`).
         """
         if kind not in _RANK:
             raise ValueError(f'unknown input kind {kind!r}; valid: {", ".join(ORDER)}')
