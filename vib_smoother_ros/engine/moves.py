@@ -26,7 +26,9 @@ class MoveError(ValueError):
 
 
 MAX_MOVE_TICKS: Final = 1_000_000
-"""The longest move planned [ticks] (2.8 h at 100 Hz); planning it takes about 0.1 s."""
+"""The longest move planned [ticks] (2.8 h at 100 Hz).  Planning takes about 0.35 us a tick of
+the move, in the tick that applies it: 40 ms for 10^5 ticks, 0.3 s for 10^6 (2026-12-20, the
+2-core VM); the driver then runs the ticks it missed (README, "Target moves")."""
 
 
 def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: float = 0.0
