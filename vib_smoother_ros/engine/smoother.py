@@ -78,6 +78,7 @@ REST_S: Final = 0.5  # an axis at rest this long re-reads its position offset
 RETUNE_STEP: Final = 0.005  # a slewing design starts a new pipeline per 0.5 % of frequency ...
 RETUNE_SETTLE_S: Final = 0.2  # ... or once it has held still this long
 REPLAN_M: Final = 1e-3  # the look-ahead re-places what is pending once its course is this far off
+DRIFT_REPLAN_S: Final = 0.05  # ... but for a drift alone (the lever held) at most this often
 
 
 def _same_design(old: Kernel, new: Kernel) -> bool:
@@ -697,8 +698,8 @@ class CommandSmoother:
         k = self._tick - ax.plan_t0
         swing = ax.plan_swing
         if swing is None or k >= ax.plan.size or (self._course is None) != (
-                ax.plan_hoist is None) or abs(
-                ax.plan[k] - self._lengths[0] - self.config.rigging_offset_m) > REPLAN_M:
+                ax.plan_hoist is None) or (k * self._dt >= DRIFT_REPLAN_S and abs(
+                ax.plan[k] - self._lengths[0] - self.config.rigging_offset_m) > REPLAN_M):
             return None
         if self._course is not None and ax.plan_hoist is not None:
             velocity, target, accel = ax.plan_hoist
