@@ -14,7 +14,7 @@ from test.engine.pendulum_oracle import residual_swing_hoisting
 from vib_smoother_ros.engine.config import ConfigError, SmootherConfig
 from vib_smoother_ros.engine.diagnostics import entries
 from vib_smoother_ros.engine.driver import Driver, run_commands
-from vib_smoother_ros.engine.smoother import CommandSmoother
+from vib_smoother_ros.engine.smoother import DRIFT_REPLAN_S, CommandSmoother
 from vib_smoother_ros.engine.streaming import Pipeline
 from vib_smoother_ros.plants.metrics import move_metrics
 from vib_smoother_ros.plants.registry import make_plant
@@ -311,6 +311,34 @@ def test_a_wandering_length_with_the_hoist_still_lets_the_output_reach_exactly_z
         assert eng.output[0] == 0.0
         assert eng.idle
     assert rest['linear.z'] <= rest[''] + 0.5
+
+
+def test_a_cable_lagging_its_hoist_is_replanned_at_most_every_50_ms():
+    """The lever held, the measured length moving at half the commanded hoist speed: the course
+    is off by more than REPLAN_M at nearly every tick, but a drift alone re-plans at most every
+    DRIFT_REPLAN_S (each plan is O(course): at every tick of a 500 Hz engine it overloaded the
+    tick)."""
+    rate = 500.0
+    eng = CommandSmoother(SmootherConfig.from_mapping({
+        **TRAVEL, 'rate_hz': rate, 'shaper': 'two-piece', 'hoist_axis': 'linear.z',
+        'max_length_rate_mps': 100.0}))
+    plans = []
+    new_plan = eng._new_plan
+
+    def counted(*args):
+        plans.append(eng._tick)
+        return new_plan(*args)
+
+    eng._new_plan = counted
+    length = 9.0
+    for k in range(int(2 * rate)):
+        stamp = round(k / rate * 1e9)
+        eng.set_command(stamp, [0.5, 0.0, -0.5, 0.0, 0.0, 0.0])
+        eng.set_length(stamp, length)
+        length -= 0.5 * eng.tick(stamp)[2] / rate
+        assert eng.status().axes[0].look_ahead
+    assert 10 <= len(plans) <= 2.0 / DRIFT_REPLAN_S + 3
+    assert length == pytest.approx(9.0 + 0.5 * 0.5 * 2.0, abs=0.05)
 
 
 def test_commissioned_zv_and_mzv_leave_under_one_percent_while_hoisting_on_the_bridge_crane():
