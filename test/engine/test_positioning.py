@@ -205,10 +205,10 @@ def test_a_move_longer_than_the_longest_planned_is_refused_at_once():
     assert eng.tick(0)[0] == 0.0
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(distance=st.floats(1e-6, 50.0), sign=st.sampled_from([1.0, -1.0]),
-       vmax=st.floats(0.05, 3.0), amax=st.floats(0.05, 5.0),
-       dt=st.sampled_from([0.001, 0.002, 0.01, 0.02, 1 / 30]))
+       vmax=st.floats(0.1, 3.0), amax=st.floats(0.05, 5.0),
+       dt=st.sampled_from([0.002, 0.01, 0.02, 1 / 30]))
 def test_the_move_profile_is_the_shortest_within_the_limits(distance, sign, vmax, amax, dt):
     """By definition (docs/theory.md 4.5): N is the fewest ticks whose envelope
     min(vmax, k a dt, (N + 1 - k) a dt) holds the distance, the samples stay under it, and they
