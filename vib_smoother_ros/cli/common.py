@@ -8,8 +8,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vib_smoother_ros.engine.config import SmootherConfig
-from vib_smoother_ros.params import ParamError, specs_of
+from vib_smoother_ros.engine.config import BY_NAME
+from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.shaping.designs import DERIVATIVES, SHAPER_NAMES, design
 from vib_smoother_ros.shaping.tuning import pendulum_hz
 
@@ -57,9 +57,8 @@ def design_frequency_hz(args: argparse.Namespace) -> float:
 
 
 def _as_param(value: float, name: str, option: str) -> float:
-    spec = next(s for s in specs_of(SmootherConfig) if s.name == name)
     try:
-        return float(spec.coerce(value))  # type: ignore[arg-type]
+        return float(BY_NAME[name].coerce(value))  # type: ignore[arg-type]
     except ParamError as err:
         raise CliError(f'{option}: {err}') from None
 

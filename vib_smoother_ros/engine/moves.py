@@ -69,8 +69,7 @@ def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: fl
                         f'than the longest move planned ({longest:.6g} s, {MAX_MOVE_TICKS} ticks)')
     a = amax * dt
     area = abs(distance) / dt  # sum of the samples
-    n = _fewest_ticks(area, vmax, a)
-    b = _envelope(n, vmax, a)
+    n, b = _fewest_ticks(area, vmax, a)
     ordered = np.sort(b)  # area(h) = sum of the b below h + h * (count at or above h)
     below = np.concatenate(([0.0], np.cumsum(ordered)[:-1]))
     heights = (area - below) / (n - np.arange(n))
@@ -87,20 +86,25 @@ def _envelope(n: int, vmax: float, a: float) -> FloatArray:
     return np.minimum(vmax, np.minimum(k * a, (n + 1 - k) * a))
 
 
-def _fewest_ticks(area: float, vmax: float, a: float) -> int:
-    """The fewest ticks whose envelope holds ``area``: from the closed form of the envelope's
-    sum (a triangle a m^2 for n = 2m - 1 ticks, or ramps of p = vmax / a ticks and a cruise),
-    then stepped to the exact (fsum) bound, a tick or two."""
+def _fewest_ticks(area: float, vmax: float, a: float) -> tuple[int, FloatArray]:
+    """The fewest ticks whose envelope holds ``area``, and that envelope: from the closed form of
+    the envelope's sum (a triangle a m^2 for n = 2m - 1 ticks, or ramps of p = vmax / a ticks and
+    a cruise), then stepped to the exact (fsum) bound, a tick or two."""
     p = math.floor(vmax / a)
     if area <= a * p * p:  # a triangle
         n = max(1, 2 * math.ceil(math.sqrt(area / a)) - 1)
     else:
         n = 2 * p + max(0, math.ceil((area - a * p * (p + 1)) / vmax))
-    while math.fsum(_envelope(n, vmax, a)) < area:
+    env = _envelope(n, vmax, a)
+    while math.fsum(env) < area:
         n += 1
-    while n > 1 and math.fsum(_envelope(n - 1, vmax, a)) >= area:
-        n -= 1
-    return n
+        env = _envelope(n, vmax, a)
+    while n > 1:
+        shorter = _envelope(n - 1, vmax, a)
+        if math.fsum(shorter) < area:
+            break
+        n, env = n - 1, shorter
+    return n, env
 
 
 def trapezoid_duration_s(distance: float, vmax: float, amax: float) -> float:

@@ -651,10 +651,11 @@ class CommandSmoother:
         old = None
         pending = np.zeros(0)
         if swing is None:
-            # the hoist was and is still: a measured length that wanders (noise, a hoist moved by
-            # other means) is no course to follow; what is pending stays where it is, like the
-            # plain engine's, and drains to exactly the held input
-            if busy and last is not None and not (ax.plan_hoist is None and self._course is None):
+            # only a hoist that moved or moves re-places what is pending: with it still, a
+            # measured length that wanders (noise, a hoist moved by other means) is no course to
+            # follow, and what is pending drains to exactly the held input, as in the plain engine
+            hoisting = ax.plan_hoist is not None or self._course is not None
+            if busy and hoisting and last is not None:
                 pending = last.pending(t)
             swing, old = self._new_plan(ax, reach, pending)
         elif not fresh and d == 0.0:
