@@ -61,23 +61,32 @@ def encode_command(stamp_ns: int, vector: FloatArray, *, stamped: bool, frame_id
     return codec.twist(vector)
 
 
-def decode_command(data: bytes, *, stamped: bool) -> tuple[tuple[float, ...], str]:
-    """The 6-vector and frame id of a command message."""
+def decode_command(data: bytes, *, stamped: bool
+                   ) -> tuple[tuple[float, ...], str, int | None]:
+    """The 6-vector, frame id and stamp [ns] (None for a Twist) of a command message."""
     if stamped:
-        _, frame, vec = codec.read_twist_stamped(data)
-        return vec, frame
-    return codec.read_twist(data), ''
+        stamp, frame, vec = codec.read_twist_stamped(data)
+        return vec, frame, stamp
+    return codec.read_twist(data), '', None
 
 
 def tick_messages(tick: Tick, *, stamped: bool, shaped: tuple[int, ...], frame_id: str = '',
                   stop_positions: Mapping[str, float] | None = None) -> list[Message]:
-    """The smoother's messages for one tick: the command, the stop distances, diagnostics."""
+    """The smoother's messages for one tick: the command, the stop distances, diagnostics.
+
+    Stamped, the command goes out once per tick the call ran, each stamped with its slot
+    (:meth:`~vib_smoother_ros.engine.driver.Tick.timed_commands`): a consumer that plays commands
+    at their stamps (plant_node's ``playout_delay_s``) then gets every one at its time, however
+    late the caller was.  A Twist has no time to carry, so only the latest goes out.
+    """
     ns = tick.stamp_ns
+    commands = tick.timed_commands() if stamped else ((ns, tick.command),)
     out = [(OUTPUT, command_type(stamped), ns,
-            encode_command(ns, tick.command, stamped=stamped, frame_id=frame_id)),
-           (STOP_DISTANCE, codec.JOINT_STATE, ns,
-            codec.joint_state(ns, [AXES[i] for i in shaped],
-                              [float(tick.stop_distance[i]) for i in shaped]))]
+            encode_command(slot, command, stamped=stamped, frame_id=frame_id))
+           for slot, command in commands]
+    out.append((STOP_DISTANCE, codec.JOINT_STATE, ns,
+                codec.joint_state(ns, [AXES[i] for i in shaped],
+                                  [float(tick.stop_distance[i]) for i in shaped])))
     if stop_positions:
         out.append((STOP_POSITION, codec.JOINT_STATE, ns,
                     codec.joint_state(ns, list(stop_positions), list(stop_positions.values()))))

@@ -7,9 +7,11 @@ through real processes.
 import numpy as np
 import pytest
 
+from vib_smoother_ros import codec
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN
 from vib_smoother_ros.engine.driver import Driver, run_offline
+from vib_smoother_ros.messages import OUTPUT, tick_messages
 
 P = 10_000_000  # the tick period at 100 Hz [ns]
 BASE = {'cable_length_m': 2.0, 'axes': ('linear.x',), 'length_timeout_s': 0.0,
@@ -68,6 +70,30 @@ def test_a_late_call_runs_the_missed_ticks_and_counts_them():
     assert late.stats.late_ticks == 3
     expect = [on_time.tick(k * P).command[0] for k in range(5)]
     assert tick.command[0] == pytest.approx(expect[4], abs=1e-15)
+
+
+def test_every_command_of_a_late_call_keeps_its_slot_and_goes_out_stamped_with_it():
+    """Calls late by 0.3 periods and by 3.5: each command carries its slot on the grid (the first
+    call's time plus whole periods), the missed ones included, so a stamped output can be played
+    at the right times; Twist gets the latest only.  On its slot a call lists itself."""
+    late, on_time = driver(), driver()
+    for d in (late, on_time):
+        d.command(0, [0.6, 0, 0, 0, 0, 0])
+    expect = [on_time.tick(k * P).command for k in range(6)]
+    first = late.tick(0)
+    assert first.timed_commands() == ((0, first.command),)
+    slid = late.tick(round(1.3 * P))
+    assert [s for s, _ in slid.timed_commands()] == [P]
+    tick = late.tick(round(5.5 * P))
+    slots = tick.timed_commands()
+    assert [s for s, _ in slots] == [2 * P, 3 * P, 4 * P, 5 * P]
+    for k, (_, command) in enumerate(slots, start=2):
+        np.testing.assert_allclose(command, expect[k], atol=1e-15)
+    sent = [m for m in tick_messages(tick, stamped=True, shaped=(0,)) if m[0] == OUTPUT]
+    assert [codec.read_twist_stamped(m[3])[0] for m in sent] == [2 * P, 3 * P, 4 * P, 5 * P]
+    assert [codec.read_twist_stamped(m[3])[2][0] for m in sent] == [c[0] for _, c in slots]
+    twist = [m for m in tick_messages(tick, stamped=False, shaped=(0,)) if m[0] == OUTPUT]
+    assert [codec.read_twist(m[3]) for m in twist] == [tuple(tick.command)]
 
 
 def test_a_clock_that_goes_back_times_out_into_a_shaped_stop():

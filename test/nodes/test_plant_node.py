@@ -2,8 +2,10 @@
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped, Twist
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -39,6 +41,50 @@ def test_plant_node_publishes_state_length_pose_and_clock(ros, procs):
     assert lengths[-1].data < 3.5
     t = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clock]
     assert np.all(np.diff(t) > 0)
+
+
+def stamp_s(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize(('skew_s', 'acts_after_s', 'late'), [
+    (0.0, 0.3, False),  # stamped as sent: acts 0.3 s after its stamp
+    (5.0, 0.3, False),  # a clock 5 s ahead: 0.3 s after arrival, not 5.3 s
+    (-5.0, 0.0, True),  # a clock 5 s behind: past its playout time, on arrival, counted late
+])
+def test_a_stamped_command_acts_at_its_stamp_plus_the_playout_delay(ros, procs, skew_s,
+                                                                      acts_after_s, late):
+    """playout_delay_s 0.3: one TwistStamped moves the trolley no earlier than it should act,
+    and soon after (the plant's joint_states are stamped at the end of each step)."""
+    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3',
+                name='plant')
+    js, diags = [], []
+    n = ros.node
+    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    n.create_subscription(DiagnosticArray, '/diagnostics', diags.append, RELIABLE)
+    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    ros.spin_until(lambda: js, 10.0, 'plant outputs')
+
+    def moving():
+        return [m for m in js if m.velocity[list(m.name).index('trolley')] != 0.0]
+
+    m = TwistStamped()
+    m.twist.linear.x = 0.5
+    sent = n.get_clock().now().nanoseconds
+    m.header.stamp = Time(nanoseconds=sent + round(skew_s * 1e9)).to_msg()
+    cmd.publish(m)
+    ros.spin_until(moving, 3.0, 'the trolley to move')
+    started = stamp_s(moving()[0]) - sent * 1e-9
+    assert acts_after_s <= started < acts_after_s + 0.3
+
+    def after_it():  # the values of a diagnostics status published after the command came
+        return [d for d in ({v.key: v.value for v in s.values} for a in diags for s in a.status)
+                if d.get('commands') == '1']
+
+    ros.spin_until(after_it, 3.0, 'diagnostics counting the command')
+    assert after_it()[0]['late_commands'] == str(int(late))
 
 
 def residual_swing(js, t_from):
@@ -87,3 +133,13 @@ def test_smoother_and_plant_remove_the_swing_of_a_full_speed_move(ros, procs):
     ends = [m[-1].position[list(m[-1].name).index('trolley')] for m in (js['shaped'], js['raw'])]
     assert ends[0] == pytest.approx(ends[1], rel=0.05)
     assert ends[0] > 1.5
+
+
+@pytest.mark.ros
+def test_a_playout_without_stamps_exits_2_with_one_line(procs):
+    """playout_delay_s needs use_stamped: a Twist has no stamp to play it at."""
+    p = procs.start('plant_node', '-p', 'playout_delay_s:=0.1', name='bad')
+    assert p.wait(timeout=20) == 2
+    text = procs.log('bad')
+    assert 'playout_delay_s needs use_stamped' in text
+    assert 'Traceback' not in text

@@ -1,7 +1,7 @@
 """Positioning in real processes: smoother_node with plant_node behind it, over DDS."""
 
 import pytest
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
@@ -15,19 +15,29 @@ def joint(msg, name):
 
 
 class Pair:
-    """smoother_node + plant_node in one namespace, and the test's taps on them."""
+    """smoother_node + plant_node in one namespace, and the test's taps on them.
 
-    def __init__(self, ros, procs, ns, *extra):
+    With ``playout_s``, both speak TwistStamped and the plant plays each command at its stamp
+    plus ``playout_s`` (plant_node's ``playout_delay_s``)."""
+
+    def __init__(self, ros, procs, ns, *extra, playout_s=0.0):
+        stamped = ['-p', 'use_stamped:=true'] if playout_s else []
         procs.start('plant_node', '-r', f'__ns:=/{ns}', '-p', 'cable_length_m:=2.0', '-p',
-                    'planar:=true', name=f'plant_{ns}')
-        procs.start('smoother_node', '-r', f'__ns:=/{ns}', *COMMON, *extra, name=f'smoother_{ns}')
+                    'planar:=true', *stamped,
+                    *(['-p', f'playout_delay_s:={playout_s}'] if playout_s else []),
+                    name=f'plant_{ns}')
+        procs.start('smoother_node', '-r', f'__ns:=/{ns}', *COMMON, *stamped, *extra,
+                    name=f'smoother_{ns}')
         n = ros.node
         self.ros = ros
         self.js, self.stops, self.out = [], [], []
+        twist = TwistStamped if playout_s else Twist
         n.create_subscription(JointState, f'/{ns}/joint_states', self.js.append, RELIABLE)
         n.create_subscription(JointState, f'/{ns}/stop_distance', self.stops.append, RELIABLE)
-        n.create_subscription(Twist, f'/{ns}/cmd_vel_smoothed', self.out.append, RELIABLE)
-        self.cmd = n.create_publisher(Twist, f'/{ns}/cmd_vel', 10)
+        n.create_subscription(twist, f'/{ns}/cmd_vel_smoothed',
+                              (lambda m: self.out.append(m.twist)) if playout_s
+                              else self.out.append, RELIABLE)
+        self.cmd = n.create_publisher(twist, f'/{ns}/cmd_vel', 10)
         self.move_by = n.create_publisher(JointState, f'/{ns}/move_by', 10)
         ros.wait_matched(self.cmd)
         ros.wait_matched(self.move_by)
@@ -77,20 +87,25 @@ def move_and_settle(ros, pair, distance):
     return pair.trolley() - start, pair.swing_after(end)
 
 
+PLAYOUT_S = 0.1  # the longest lateness seen (smoother tick + delivery) was 57 ms
+
+
 @pytest.mark.ros
 @pytest.mark.serial  # live timing: ticks late under the parallel suite's load distort it
 def test_move_by_ends_within_a_centimetre_without_swing(ros, procs):
     """move_by 3 m on plant_node: the trolley ends within 1 cm of the target, and the residual
     swing is at most 1 % of an unshaped move of the same distance (bypass).
 
-    The unshaped move runs first and its processes are stopped before the shaped pair starts:
-    five busy processes on two cores made the shaped pair's timers late, and the jitter of the
-    samples, not the shaping, set the residual (0.5-1.9 % against 0.05 % offline).
+    The drive plays the stamped commands at their stamps plus PLAYOUT_S (a setpoint buffer), so
+    the shaping, not the scheduling of three processes on a shared 2-core VM, sets the residual:
+    with Twist on arrival the smoother's own late ticks (20-45 ms) made it 0.05-2.6 % from run to
+    run (2026-12-21; 0.05 % offline).  The unshaped move runs first and its processes are
+    stopped before the shaped pair starts, which keeps the late commands rare.
     """
-    raw = Pair(ros, procs, 'raw', '-p', 'mode:=bypass')
+    raw = Pair(ros, procs, 'raw', '-p', 'mode:=bypass', playout_s=PLAYOUT_S)
     raw_travel, raw_swing = move_and_settle(ros, raw, 3.0)
     procs.stop_all()
-    shaped = Pair(ros, procs, 'shaped')
+    shaped = Pair(ros, procs, 'shaped', playout_s=PLAYOUT_S)
     travel, swing = move_and_settle(ros, shaped, 3.0)
     assert raw_travel == pytest.approx(3.0, abs=0.01)
     assert travel == pytest.approx(3.0, abs=0.01)

@@ -14,7 +14,10 @@ plant step over one period holding the tick's command; the plant's measurements 
 next tick and queued, so they apply before that tick.
 
 **Clock** (:meth:`Driver.tick`).  A caller that is late gets the missed ticks run and the last
-returned (``late_ticks``), so the kernel keeps real time.  A gap longer than
+returned (``late_ticks``), so the kernel keeps real time.  Ticks own slots on a fixed grid (the
+first call's time plus whole periods); a tick whose call came late or early, or ran more than one
+tick, lists each command with its slot (:meth:`Tick.timed_commands`), so a stamped output can
+carry the time each command is for rather than the time the caller got round to it.  A gap longer than
 ``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the drive has stopped
 on its own timeout, so the output restarts from zero and ramps within the limits (``stalls``).
 A clock that goes backwards (a restarted ``/clock``) is a clock jump: every stamp is forgotten,
@@ -79,6 +82,12 @@ class Tick:
     plant: PlantSample | None = None
     diagnostics: list[Entry] | None = None
     ticks: int = 1  # ticks run by this call (more than one when the caller was late)
+    slotted: tuple[tuple[int, FloatArray], ...] = ()  # see timed_commands
+
+    def timed_commands(self) -> tuple[tuple[int, FloatArray], ...]:
+        """Every command this call produced with its slot [ns] on the tick grid, oldest first:
+        ``((stamp_ns, command),)`` for a call on its slot (offline, always)."""
+        return self.slotted or ((self.stamp_ns, self.command),)
 
 
 @dataclass(slots=True)
@@ -277,13 +286,18 @@ class Driver:
             self.engine.restart_from_zero()
             self._last_out = np.zeros(6)
             self._next_ns = now_ns
-        due = max(1, 1 + (now_ns - self._next_ns) // period)
+        elif self._next_ns - now_ns > period:  # a caller faster than rate_hz: the grid follows
+            self._next_ns = now_ns
+        first = self._next_ns
+        due = max(1, 1 + (now_ns - first) // period)
         st.late_ticks += due - 1
         plant = None
+        slotted = []
         for k in range(due):
             t = now_ns - (due - 1 - k) * period
             self._apply_until(t)
             out = self._engine_tick(t)
+            slotted.append((first + k * period, out))
             if self.plant is not None and self.x is not None:
                 self.x = plant_step(self.plant, self._tick_index / self.config.rate_hz, self.x,
                                     out, period / NS_PER_S, max_step_s=self.plant_step_s)
@@ -295,8 +309,9 @@ class Driver:
         st.calls.append((now_ns, due))
         while st.calls and st.calls[0][0] < now_ns - RATE_WINDOW_S * NS_PER_S:
             st.calls.popleft()
+        on_slot = due == 1 and first == now_ns
         return Tick(now_ns, out, self.engine.stop_distances(), plant, self._diagnostics(now_ns),
-                    due)
+                    due, () if on_slot else tuple(slotted))
 
     def _engine_tick(self, t: int) -> FloatArray:
         try:

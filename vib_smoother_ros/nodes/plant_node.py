@@ -20,6 +20,15 @@ comes in the message info, which Jazzy's EventsExecutor cannot deliver, and the
 SingleThreadedExecutor that can costs this node twice the CPU.  Without ``real_time`` the latest
 command is held over each step of one period.
 
+On arrival, the timing of both processes reaches the physics: a smoother tick 20-45 ms late on a
+loaded VM drops or delays the commands it should have sent, and one such command shifted is
+enough to leave swing (0.05-2.6 % of an unshaped move's, measured on 2026-12-21 against 0.05 %
+with exact timing).  With ``playout_delay_s`` (stamped commands) the plant is a drive with a
+setpoint buffer instead: each command acts at its stamp plus that delay, as commands stamped on
+the smoother's tick grid (:func:`vib_smoother_ros.messages.tick_messages`) are meant to, and only
+one that arrives later than that acts late, on arrival (``late_commands`` in diagnostics).  A stamp
+more than the delay in the future (clocks apart) acts the delay after arrival, never later.
+
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
 """
 
@@ -95,7 +104,9 @@ class PlantNode(LifecycleNode):
         self._stamped = self._settings.use_stamped
         self._x = self._plant.initial_state()
         self._cmd = np.zeros(6)
-        self._arrived: list[tuple[int, FloatArray]] = []  # (arrival [ns], command) since a step
+        self._arrived: list[tuple[int, FloatArray]] = []  # (acts at [ns], command), not yet used
+        self._playout_ns = round(self._settings.playout_delay_s * NS_PER_S)
+        self._commands = self._late_commands = 0
         self._t = 0.0
         self._last_cmd_ns: int | None = None
         self._last_tick_ns: int | None = None
@@ -155,14 +166,19 @@ class PlantNode(LifecycleNode):
 
     def _on_command(self, data: bytes) -> None:
         try:
-            vec, _ = messages.decode_command(data, stamped=self._stamped)
+            vec, _, stamp = messages.decode_command(data, stamped=self._stamped)
         except codec.DecodeError:
             return
         if all(np.isfinite(vec)):
-            self._last_cmd_ns = self.get_clock().now().nanoseconds
+            now = self._last_cmd_ns = self.get_clock().now().nanoseconds
+            acts = now
+            if self._playout_ns and stamp is not None:  # module docstring
+                acts = min(max(now, stamp + self._playout_ns), now + self._playout_ns)
+                self._commands += 1
+                self._late_commands += now > stamp + self._playout_ns
             if self._timer is None:  # inactive: not stepping, only the latest counts
                 self._arrived.clear()
-            self._arrived.append((self._last_cmd_ns, np.asarray(vec)))
+            self._arrived.append((acts, np.asarray(vec)))
 
     def _on_tick(self) -> None:
         period = 1.0 / self._settings.rate_hz
@@ -178,10 +194,10 @@ class PlantNode(LifecycleNode):
         timeout = self._settings.command_timeout_s * NS_PER_S
         if self._last_cmd_ns is not None and now - self._last_cmd_ns > timeout:
             self._cmd = np.zeros(6)  # the smoother went silent: a real drive would stop
-        start = now - round(dt * NS_PER_S)  # each command from its arrival (module docstring)
+        start = now - round(dt * NS_PER_S)  # each command from when it acts (module docstring)
         arrivals = [((a - start) / NS_PER_S if self._settings.real_time else 0.0, c)
-                    for a, c in self._arrived]
-        self._arrived.clear()
+                    for a, c in self._arrived if a <= now]
+        self._arrived = [(a, c) for a, c in self._arrived if a > now]  # played out later
         self._x, self._cmd = step_through(self._plant, self._t, self._x, self._cmd, dt, arrivals)
         self._t += dt
         for topic, _, _, data in messages.plant_messages(self._plant, self._x, self._cmd, now):
@@ -191,14 +207,17 @@ class PlantNode(LifecycleNode):
 
     def _on_diagnostics(self) -> None:
         late = self._late / self._ticks if self._ticks else 0.0
-        level = WARN if late > 0.01 else OK
-        entry = Entry(level, f'{self._fqn}: simulation',
-                      'late ticks: the physics integrated the real elapsed time'
-                      if level else 'stepping',
-                      {'ticks': str(self._ticks), 'late_ticks': str(self._late),
-                       'simulated_s': f'{self._t:.3f}',
-                       'real_time': 'true' if self._settings.real_time else 'false'},
-                      self._plant.name)
+        late_commands = self._late_commands / self._commands if self._commands else 0.0
+        level = WARN if max(late, late_commands) > 0.01 else OK
+        message = ('late ticks: the physics integrated the real elapsed time' if late > 0.01 else
+                   'late commands: acted on arrival, after their playout time'
+                   if late_commands > 0.01 else 'stepping')
+        values = {'ticks': str(self._ticks), 'late_ticks': str(self._late),
+                  'simulated_s': f'{self._t:.3f}',
+                  'real_time': 'true' if self._settings.real_time else 'false'}
+        if self._playout_ns:
+            values |= {'commands': str(self._commands), 'late_commands': str(self._late_commands)}
+        entry = Entry(level, f'{self._fqn}: simulation', message, values, self._plant.name)
         now = self.get_clock().now().nanoseconds
         self._diag.publish(codec.diagnostic_array(now, [entry]))
 

@@ -263,7 +263,7 @@ class SmootherNode(LifecycleNode):
         if self._driver is None:
             return
         try:
-            vec, frame = messages.decode_command(data, stamped=self._stamped)
+            vec, frame, _ = messages.decode_command(data, stamped=self._stamped)
         except codec.DecodeError:
             return
         self._frame_id = frame or self._frame_id

@@ -32,9 +32,17 @@ class PlantNodeSettings:
     real_time: bool = param(True, 'integrate the real time elapsed between ticks (a late tick '
                             'integrates longer), so the simulation keeps wall time under load',
                             read_only=True)
+    playout_delay_s: float = param(0.0, 'with use_stamped and real_time: each command acts at '
+                                   'its header stamp plus this delay, or on arrival if it comes '
+                                   'later (a drive with a setpoint buffer: the scheduling jitter '
+                                   'of the sender and the middleware no longer reaches the '
+                                   'physics); 0: on arrival [s]', lo=0.0, hi=1.0, read_only=True)
 
     def __post_init__(self) -> None:
         check(self)
+        if self.playout_delay_s > 0.0 and not (self.use_stamped and self.real_time):
+            raise ParamError('playout_delay_s needs use_stamped and real_time: a Twist has no '
+                             'stamp to play it at')
 
 
 PLANT_NODE_SPECS: Final = specs_of(PlantNodeSettings)
