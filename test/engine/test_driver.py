@@ -96,6 +96,14 @@ def test_every_command_of_a_late_call_keeps_its_slot_and_goes_out_stamped_with_i
     assert [codec.read_twist(m[3]) for m in twist] == [tuple(tick.command)]
 
 
+def test_an_early_call_moves_the_grid_back_so_no_slot_lies_ahead_of_its_call():
+    """Calls at 0, 0.7 P (early), 1.7 P, 2.9 P: slots 0, 0.7 P, 1.7 P, 2.7 P."""
+    d = driver()
+    d.command(0, [0.6, 0, 0, 0, 0, 0])
+    slots = [d.tick(round(f * P)).timed_commands()[-1][0] for f in (0, 0.7, 1.7, 2.9)]
+    assert slots == [0, round(0.7 * P), round(1.7 * P), round(1.7 * P) + P]
+
+
 def test_a_clock_that_goes_back_times_out_into_a_shaped_stop():
     """/clock jumps back 10 s mid-motion: a clock jump is counted, the time base restarts, the
     held command times out into a shaped stop (no step), zero commands on the new time base are

@@ -50,6 +50,7 @@ def stamp_s(msg):
 @pytest.mark.ros
 @pytest.mark.parametrize(('skew_s', 'acts_after_s', 'late'), [
     (0.0, 0.3, False),  # stamped as sent: acts 0.3 s after its stamp
+    (-0.2, 0.1, False),  # stamped 0.2 s before it was sent: 0.3 s after its stamp still
     (5.0, 0.3, False),  # a clock 5 s ahead: 0.3 s after arrival, not 5.3 s
     (-5.0, 0.0, True),  # a clock 5 s behind: past its playout time, on arrival, counted late
 ])
@@ -77,7 +78,7 @@ def test_a_stamped_command_acts_at_its_stamp_plus_the_playout_delay(ros, procs, 
     cmd.publish(m)
     ros.spin_until(moving, 3.0, 'the trolley to move')
     started = stamp_s(moving()[0]) - sent * 1e-9
-    assert acts_after_s <= started < acts_after_s + 0.3
+    assert acts_after_s <= started < acts_after_s + 0.2
 
     def after_it():  # the values of a diagnostics status published after the command came
         return [d for d in ({v.key: v.value for v in s.values} for a in diags for s in a.status)
@@ -136,6 +137,29 @@ def test_smoother_and_plant_remove_the_swing_of_a_full_speed_move(ros, procs):
 
 
 @pytest.mark.ros
+def test_the_command_timeout_runs_from_when_the_last_command_acts(ros, procs):
+    """command_timeout_s 0.2 with a 0.3 s playout: one command drives the trolley for 0.2 s
+    (near 0.5 m/s through the 0.05 s drive lag) before the timeout stops it; timed from the
+    arrival, the timeout would have passed before the command acted."""
+    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3', '-p',
+                'command_timeout_s:=0.2', name='plant')
+    js = []
+    n = ros.node
+    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    ros.spin_until(lambda: js, 10.0, 'plant outputs')
+    m = TwistStamped()
+    m.twist.linear.x = 0.5
+    m.header.stamp = n.get_clock().now().to_msg()
+    cmd.publish(m)
+    ros.spin_for(1.5)
+    speeds = [m.velocity[list(m.name).index('trolley')] for m in js]
+    assert 0.4 < max(speeds) <= 0.5
+    assert speeds[-1] == pytest.approx(0.0, abs=1e-3)  # and then it stopped
+
+
+@pytest.mark.ros
 def test_a_playout_without_stamps_exits_2_with_one_line(procs):
     """playout_delay_s needs use_stamped: a Twist has no stamp to play it at."""
     p = procs.start('plant_node', '-p', 'playout_delay_s:=0.1', name='bad')
@@ -143,3 +167,42 @@ def test_a_playout_without_stamps_exits_2_with_one_line(procs):
     text = procs.log('bad')
     assert 'playout_delay_s needs use_stamped' in text
     assert 'Traceback' not in text
+
+
+@pytest.mark.ros
+def test_a_clock_that_goes_back_plays_a_waiting_command_at_once(ros, procs):
+    """use_sim_time: /clock jumps back 10 s while a command waits out its 0.3 s playout; it acts
+    at once, not 10.3 s of the new time later."""
+    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3', '-p',
+                'use_sim_time:=true', name='plant')
+    js = []
+    n = ros.node
+    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    clock = n.create_publisher(Clock, '/clock', 10)
+    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    ros.wait_matched(clock)
+    sim = [100 * 10**9]
+
+    def advance(seconds, until=None):
+        for _ in range(round(seconds * 100)):
+            sim[0] += 10**7
+            clock.publish(Clock(clock=Time(nanoseconds=sim[0]).to_msg()))
+            ros.spin_for(0.01)
+            if until is not None and until():
+                return
+
+    def moving():
+        return [m for m in js if m.velocity[list(m.name).index('trolley')] != 0.0]
+
+    advance(10.0, until=lambda: len(js) > 20)
+    assert len(js) > 20
+    m = TwistStamped()
+    m.twist.linear.x = 0.5
+    m.header.stamp = Time(nanoseconds=sim[0]).to_msg()
+    cmd.publish(m)
+    advance(0.1)
+    assert not moving()  # it waits for its stamp + 0.3 s
+    sim[0] -= 10 * 10**9
+    advance(1.0, until=moving)
+    assert moving()

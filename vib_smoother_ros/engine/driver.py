@@ -14,9 +14,10 @@ plant step over one period holding the tick's command; the plant's measurements 
 next tick and queued, so they apply before that tick.
 
 **Clock** (:meth:`Driver.tick`).  A caller that is late gets the missed ticks run and the last
-returned (``late_ticks``), so the kernel keeps real time.  Ticks own slots on a fixed grid (the
-first call's time plus whole periods); a tick whose call came late or early, or ran more than one
-tick, lists each command with its slot (:meth:`Tick.timed_commands`), so a stamped output can
+returned (``late_ticks``), so the kernel keeps real time.  Ticks own slots on a fixed grid of
+whole periods, whose phase is the earliest the caller has shown (an early call moves the grid
+back to it, so no slot lies ahead of its call); a call off its slot, or one that ran more than
+one tick, lists each command with its slot (:meth:`Tick.timed_commands`), so a stamped output can
 carry the time each command is for rather than the time the caller got round to it.  A gap longer than
 ``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the drive has stopped
 on its own timeout, so the output restarts from zero and ramps within the limits (``stalls``).
@@ -286,7 +287,7 @@ class Driver:
             self.engine.restart_from_zero()
             self._last_out = np.zeros(6)
             self._next_ns = now_ns
-        elif self._next_ns - now_ns > period:  # a caller faster than rate_hz: the grid follows
+        elif self._next_ns > now_ns:  # an early call: slots never lie ahead of their call
             self._next_ns = now_ns
         first = self._next_ns
         due = max(1, 1 + (now_ns - first) // period)

@@ -27,13 +27,17 @@ with exact timing).  With ``playout_delay_s`` (stamped commands) the plant is a 
 setpoint buffer instead: each command acts at its stamp plus that delay, as commands stamped on
 the smoother's tick grid (:func:`vib_smoother_ros.messages.tick_messages`) are meant to, and only
 one that arrives later than that acts late, on arrival (``late_commands`` in diagnostics).  A stamp
-more than the delay in the future (clocks apart) acts the delay after arrival, never later.
+ahead of its arrival (clocks apart: the smoother's slots never lie ahead of its publishing) acts
+the delay after arrival, never later.  Waiting commands act in time order; the command timeout
+runs from when the last one acts; a clock that goes back makes what waits act at once.  The
+e-stop's zero is a stamped command too: it acts the delay after the smoother sent it.
 
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
 """
 
 from __future__ import annotations
 
+import bisect
 import sys
 from typing import TYPE_CHECKING, Any, Final
 
@@ -170,15 +174,16 @@ class PlantNode(LifecycleNode):
         except codec.DecodeError:
             return
         if all(np.isfinite(vec)):
-            now = self._last_cmd_ns = self.get_clock().now().nanoseconds
+            now = self.get_clock().now().nanoseconds
             acts = now
             if self._playout_ns and stamp is not None:  # module docstring
                 acts = min(max(now, stamp + self._playout_ns), now + self._playout_ns)
                 self._commands += 1
                 self._late_commands += now > stamp + self._playout_ns
+            self._last_cmd_ns = acts  # the timeout runs from the last command's time to act
             if self._timer is None:  # inactive: not stepping, only the latest counts
                 self._arrived.clear()
-            self._arrived.append((acts, np.asarray(vec)))
+            bisect.insort(self._arrived, (acts, np.asarray(vec)), key=lambda e: e[0])
 
     def _on_tick(self) -> None:
         period = 1.0 / self._settings.rate_hz
@@ -189,6 +194,9 @@ class PlantNode(LifecycleNode):
             dt = min(max((now - self._last_tick_ns) / NS_PER_S, 0.0), MAX_STEP_PERIODS * period)
         if self._last_tick_ns is not None and dt > 1.5 * period:
             self._late += 1
+        if self._last_tick_ns is not None and now < self._last_tick_ns:  # the clock went back:
+            self._arrived = [(now, c) for _, c in self._arrived]  # what waits acts at once,
+            self._last_cmd_ns = now  # and the timeout starts again
         self._last_tick_ns = now
         self._ticks += 1
         timeout = self._settings.command_timeout_s * NS_PER_S
