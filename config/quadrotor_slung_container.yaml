@@ -105,7 +105,7 @@ plant:
     autostart: true
     # integrate the real time elapsed between ticks (a late tick integrates longer), so the simulation keeps wall time under load (read-only)
     real_time: true
-    # with use_stamped and real_time: each command acts at its header stamp plus this delay, on arrival if it comes later, and never more than this after arrival (a drive with a setpoint buffer: the scheduling jitter of the sender and the middleware no longer reaches the physics); 0: on arrival [s] [0.0, 1.0] (read-only)
+    # with use_stamped and real_time: each command acts at its header stamp plus this delay, on arrival if it comes later, and never more than twice this after arrival (choose it above the sender's period; a drive with a setpoint buffer: the scheduling jitter of the sender and the middleware no longer reaches the physics); 0: on arrival [s] [0.0, 1.0] (read-only)
     playout_delay_s: 0.0
     # vehicle centre of mass to the centre of mass of container and non-sloshing liquid [m] [0.1, 500.0]
     cable_length_m: 1.0

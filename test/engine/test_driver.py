@@ -96,12 +96,15 @@ def test_every_command_of_a_late_call_keeps_its_slot_and_goes_out_stamped_with_i
     assert [codec.read_twist(m[3]) for m in twist] == [tuple(tick.command)]
 
 
-def test_an_early_call_moves_the_grid_back_so_no_slot_lies_ahead_of_its_call():
-    """Calls at 0, 0.7 P (early), 1.7 P, 2.9 P: slots 0, 0.7 P, 1.7 P, 2.7 P."""
+def test_slots_keep_their_grid_through_early_calls():
+    """Calls at 0, 0.7, 1.4, 2.1, 2.8 periods, each earlier than its slot, and one 1.5 periods
+    late: one slot per tick run, on the grid (moving it to an early call would shorten a command
+    as played)."""
     d = driver()
     d.command(0, [0.6, 0, 0, 0, 0, 0])
-    slots = [d.tick(round(f * P)).timed_commands()[-1][0] for f in (0, 0.7, 1.7, 2.9)]
-    assert slots == [0, round(0.7 * P), round(1.7 * P), round(1.7 * P) + P]
+    slots = [s for f in (0, 0.7, 1.4, 2.1, 2.8, 6.5)
+             for s, _ in d.tick(round(f * P)).timed_commands()]
+    assert slots == [k * P for k in range(7)]
 
 
 def test_a_clock_that_goes_back_times_out_into_a_shaped_stop():

@@ -51,7 +51,7 @@ def stamp_s(msg):
 @pytest.mark.parametrize(('skew_s', 'acts_after_s', 'late'), [
     (0.0, 0.3, False),  # stamped as sent: acts 0.3 s after its stamp
     (-0.2, 0.1, False),  # stamped 0.2 s before it was sent: 0.3 s after its stamp still
-    (5.0, 0.3, False),  # a clock 5 s ahead: 0.3 s after arrival, not 5.3 s
+    (5.0, 0.6, False),  # a clock 5 s ahead: twice the delay after arrival, not 5.3 s
     (-5.0, 0.0, True),  # a clock 5 s behind: past its playout time, on arrival, counted late
 ])
 def test_a_stamped_command_acts_at_its_stamp_plus_the_playout_delay(ros, procs, skew_s,

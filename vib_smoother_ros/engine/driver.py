@@ -14,11 +14,15 @@ plant step over one period holding the tick's command; the plant's measurements 
 next tick and queued, so they apply before that tick.
 
 **Clock** (:meth:`Driver.tick`).  A caller that is late gets the missed ticks run and the last
-returned (``late_ticks``), so the kernel keeps real time.  Ticks own slots on a fixed grid of
-whole periods, whose phase is the earliest the caller has shown (an early call moves the grid
-back to it, so no slot lies ahead of its call); a call off its slot, or one that ran more than
-one tick, lists each command with its slot (:meth:`Tick.timed_commands`), so a stamped output can
-carry the time each command is for rather than the time the caller got round to it.  A gap longer than
+returned (``late_ticks``), so the kernel keeps real time.  Each tick owns a slot: the first
+call's time plus one period per tick run (until a stall or a clock jump starts the grid again).
+A call off its slot, or one that ran more than one tick, lists each command with its slot
+(:meth:`Tick.timed_commands`), so a stamped output carries the time each command is for, not the
+time the caller got round to it: played at their slots, the commands hold for exactly a period
+each, and the drive integrates what the engine did.  A caller that has run ahead (an early call
+still runs one tick, as when a missed timer callback fires just after a late one) stamps ahead
+of its calls, a period per tick ahead.  (Moving the grid to such a call instead shortened one
+command by the shift: on a loaded VM one shift in a 3 m move_by left 0.9 % of its swing.)  A gap longer than
 ``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the drive has stopped
 on its own timeout, so the output restarts from zero and ramps within the limits (``stalls``).
 A clock that goes backwards (a restarted ``/clock``) is a clock jump: every stamp is forgotten,
@@ -286,8 +290,6 @@ class Driver:
                        'restarted from zero')
             self.engine.restart_from_zero()
             self._last_out = np.zeros(6)
-            self._next_ns = now_ns
-        elif self._next_ns > now_ns:  # an early call: slots never lie ahead of their call
             self._next_ns = now_ns
         first = self._next_ns
         due = max(1, 1 + (now_ns - first) // period)

@@ -27,8 +27,9 @@ with exact timing).  With ``playout_delay_s`` (stamped commands) the plant is a 
 setpoint buffer instead: each command acts at its stamp plus that delay, as commands stamped on
 the smoother's tick grid (:func:`vib_smoother_ros.messages.tick_messages`) are meant to, and only
 one that arrives later than that acts late, on arrival (``late_commands`` in diagnostics).  A stamp
-ahead of its arrival (clocks apart: the smoother's slots never lie ahead of its publishing) acts
-the delay after arrival, never later.  Waiting commands act in time order; the command timeout
+more than the delay ahead of its arrival (clocks apart, or a smoother that has run many ticks
+ahead) acts twice the delay after arrival, never later.  Waiting
+commands act in time order; the command timeout
 runs from when the last one acts; a clock that goes back makes what waits act at once.  The
 e-stop's zero is a stamped command too: it acts the delay after the smoother sent it.
 
@@ -177,7 +178,7 @@ class PlantNode(LifecycleNode):
             now = self.get_clock().now().nanoseconds
             acts = now
             if self._playout_ns and stamp is not None:  # module docstring
-                acts = min(max(now, stamp + self._playout_ns), now + self._playout_ns)
+                acts = min(max(now, stamp + self._playout_ns), now + 2 * self._playout_ns)
                 self._commands += 1
                 self._late_commands += now > stamp + self._playout_ns
             self._last_cmd_ns = acts  # the timeout runs from the last command's time to act

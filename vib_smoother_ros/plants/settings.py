@@ -34,7 +34,8 @@ class PlantNodeSettings:
                             read_only=True)
     playout_delay_s: float = param(0.0, 'with use_stamped and real_time: each command acts at '
                                    'its header stamp plus this delay, on arrival if it comes '
-                                   'later, and never more than this after arrival (a drive with '
+                                   'later, and never more than twice this after arrival (choose '
+                                   'it above the sender\'s period; a drive with '
                                    'a setpoint buffer: the scheduling jitter of the sender and '
                                    'the middleware no longer reaches the physics); 0: on arrival '
                                    '[s]', lo=0.0, hi=1.0, read_only=True)
