@@ -44,6 +44,14 @@ class Processes:
     def log(self, name):
         return (self.tmp / f'{name}.log').read_text()
 
+    def start_error(self, exe, *ros_args):
+        """Start ``exe`` with bad ``ros_args``: it must exit 2 with no traceback; its log."""
+        p = self.start(exe, *ros_args, name='bad')
+        assert p.wait(timeout=20) == 2
+        text = self.log('bad')
+        assert 'Traceback' not in text
+        return text
+
     def dump_logs(self, lines=80):
         """Print the tail of every process's log (shown with a failed test's report)."""
         for f in sorted(self.tmp.glob('*.log')):

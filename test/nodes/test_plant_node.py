@@ -47,6 +47,22 @@ def stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+def trolley_speed(msg):
+    return msg.velocity[list(msg.name).index('trolley')]
+
+
+def playout_plant(ros, procs, *params):
+    """plant_node on stamped commands with a 0.3 s playout (and ``params``): its joint_states
+    and a command publisher, matched."""
+    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3', *params,
+                name='plant')
+    js = []
+    ros.node.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    cmd = ros.node.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    return js, cmd
+
+
 @pytest.mark.ros
 @pytest.mark.parametrize(('skew_s', 'acts_after_s', 'late'), [
     (0.0, 0.3, False),  # stamped as sent: acts 0.3 s after its stamp
@@ -58,18 +74,14 @@ def test_a_stamped_command_acts_at_its_stamp_plus_the_playout_delay(ros, procs, 
                                                                       acts_after_s, late):
     """playout_delay_s 0.3: one TwistStamped moves the trolley no earlier than it should act,
     and soon after (the plant's joint_states are stamped at the end of each step)."""
-    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3',
-                name='plant')
-    js, diags = [], []
+    js, cmd = playout_plant(ros, procs)
+    diags = []
     n = ros.node
-    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
     n.create_subscription(DiagnosticArray, '/diagnostics', diags.append, RELIABLE)
-    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
-    ros.wait_matched(cmd)
     ros.spin_until(lambda: js, 10.0, 'plant outputs')
 
     def moving():
-        return [m for m in js if m.velocity[list(m.name).index('trolley')] != 0.0]
+        return [m for m in js if trolley_speed(m) != 0.0]
 
     m = TwistStamped()
     m.twist.linear.x = 0.5
@@ -141,20 +153,14 @@ def test_the_command_timeout_runs_from_when_the_last_command_acts(ros, procs):
     """command_timeout_s 0.2 with a 0.3 s playout: one command drives the trolley for 0.2 s
     (near 0.5 m/s through the 0.05 s drive lag) before the timeout stops it; timed from the
     arrival, the timeout would have passed before the command acted."""
-    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3', '-p',
-                'command_timeout_s:=0.2', name='plant')
-    js = []
-    n = ros.node
-    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
-    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
-    ros.wait_matched(cmd)
+    js, cmd = playout_plant(ros, procs, '-p', 'command_timeout_s:=0.2')
     ros.spin_until(lambda: js, 10.0, 'plant outputs')
     m = TwistStamped()
     m.twist.linear.x = 0.5
-    m.header.stamp = n.get_clock().now().to_msg()
+    m.header.stamp = ros.node.get_clock().now().to_msg()
     cmd.publish(m)
     ros.spin_for(1.5)
-    speeds = [m.velocity[list(m.name).index('trolley')] for m in js]
+    speeds = [trolley_speed(m) for m in js]
     assert 0.4 < max(speeds) <= 0.5
     assert speeds[-1] == pytest.approx(0.0, abs=1e-3)  # and then it stopped
 
@@ -162,25 +168,16 @@ def test_the_command_timeout_runs_from_when_the_last_command_acts(ros, procs):
 @pytest.mark.ros
 def test_a_playout_without_stamps_exits_2_with_one_line(procs):
     """playout_delay_s needs use_stamped: a Twist has no stamp to play it at."""
-    p = procs.start('plant_node', '-p', 'playout_delay_s:=0.1', name='bad')
-    assert p.wait(timeout=20) == 2
-    text = procs.log('bad')
-    assert 'playout_delay_s needs use_stamped' in text
-    assert 'Traceback' not in text
+    assert 'playout_delay_s needs use_stamped' in procs.start_error('plant_node', '-p',
+                                                                  'playout_delay_s:=0.1')
 
 
 @pytest.mark.ros
 def test_a_clock_that_goes_back_plays_a_waiting_command_at_once(ros, procs):
     """use_sim_time: /clock jumps back 10 s while a command waits out its 0.3 s playout; it acts
     at once, not 10.3 s of the new time later."""
-    procs.start('plant_node', '-p', 'use_stamped:=true', '-p', 'playout_delay_s:=0.3', '-p',
-                'use_sim_time:=true', name='plant')
-    js = []
-    n = ros.node
-    n.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
-    clock = n.create_publisher(Clock, '/clock', 10)
-    cmd = n.create_publisher(TwistStamped, 'cmd_vel_smoothed', 10)
-    ros.wait_matched(cmd)
+    js, cmd = playout_plant(ros, procs, '-p', 'use_sim_time:=true')
+    clock = ros.node.create_publisher(Clock, '/clock', 10)
     ros.wait_matched(clock)
     sim = [100 * 10**9]
 
@@ -193,7 +190,7 @@ def test_a_clock_that_goes_back_plays_a_waiting_command_at_once(ros, procs):
                 return
 
     def moving():
-        return [m for m in js if m.velocity[list(m.name).index('trolley')] != 0.0]
+        return [m for m in js if trolley_speed(m) != 0.0]
 
     advance(10.0, until=lambda: len(js) > 20)
     assert len(js) > 20

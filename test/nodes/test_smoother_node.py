@@ -303,12 +303,8 @@ def test_stamped_twist_in_and_out(ros, procs):
 @pytest.mark.ros
 def test_bad_startup_parameters_exit_2_with_one_line(procs):
     """An invalid configuration stops the node at start with a clear message, no traceback."""
-    p = procs.start('smoother_node', '-p', 'min_length_m:=50.0', '-p', 'max_length_m:=10.0',
-                    name='bad')
-    assert p.wait(timeout=20) == 2
-    text = procs.log('bad')
-    assert 'min_length_m' in text
-    assert 'Traceback' not in text
+    assert 'min_length_m' in procs.start_error('smoother_node', '-p', 'min_length_m:=50.0', '-p',
+                                              'max_length_m:=10.0')
 
 
 @pytest.mark.ros
