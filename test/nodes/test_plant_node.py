@@ -107,11 +107,15 @@ def residual_swing(js, t_from):
 
 
 @pytest.mark.ros
+@pytest.mark.serial  # live timing: under the parallel suite's load the trolleys ended apart
 def test_smoother_and_plant_remove_the_swing_of_a_full_speed_move(ros, procs):
     """Full-speed start and stop: through the smoother < 5 % of the residual swing without it.
 
     Two smoother + plant pairs run side by side in namespaces /shaped and /raw (bypass), fed the
-    same operator commands.
+    same operator commands.  Serial: under the parallel suite on 2026-12-21 the trolleys ended
+    0.16 m and 0.22 m apart (6 % and 10 %) in two of three fresh-clone runs, 0.3-0.4 s at full
+    speed; most likely a plant starved for longer than MAX_STEP_PERIODS, which then integrates
+    less than the wall time (plant_node).
     """
     common = ['-p', 'cable_length_m:=1.0', '-p', 'max_acceleration:=[5.0,5.0,5.0,5.0,5.0,5.0]',
               '-p', 'command_timeout_s:=1.0']

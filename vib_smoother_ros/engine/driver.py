@@ -22,9 +22,11 @@ time the caller got round to it: played at their slots, the commands hold for ex
 each, and the drive integrates what the engine did.  A caller that has run ahead (an early call
 still runs one tick, as when a missed timer callback fires just after a late one) stamps ahead
 of its calls, a period per tick ahead.  (Moving the grid to such a call instead shortened one
-command by the shift: on a loaded VM one shift in a 3 m move_by left 0.9 % of its swing.)  A gap longer than
-``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the drive has stopped
-on its own timeout, so the output restarts from zero and ramps within the limits (``stalls``).
+command by the shift: on a loaded VM one shift in a 3 m move_by left 0.9 % of its swing.)
+
+A gap longer than ``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the
+drive has stopped on its own timeout, so the output restarts from zero and ramps within the limits
+(``stalls``).
 A clock that goes backwards (a restarted ``/clock``) is a clock jump: every stamp is forgotten,
 the held command times out into a shaped stop and commands on the new time base are accepted
 (``clock_jumps``).  Both raise WARN for ``EVENT_WARN_S``.

@@ -28,10 +28,9 @@ setpoint buffer instead: each command acts at its stamp plus that delay, as comm
 the smoother's tick grid (:func:`vib_smoother_ros.messages.tick_messages`) are meant to, and only
 one that arrives later than that acts late, on arrival (``late_commands`` in diagnostics).  A stamp
 more than the delay ahead of its arrival (clocks apart, or a smoother that has run many ticks
-ahead) acts twice the delay after arrival, never later.  Waiting
-commands act in time order; the command timeout
-runs from when the last one acts; a clock that goes back makes what waits act at once.  The
-e-stop's zero is a stamped command too: it acts the delay after the smoother sent it.
+ahead) acts twice the delay after arrival, never later.  Waiting commands act in time order; the
+command timeout runs from when the last one acts; a clock that goes back makes what waits act at
+once.  The e-stop's zero is a stamped command too: it acts the delay after the smoother sent it.
 
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
 """

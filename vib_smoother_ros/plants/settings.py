@@ -35,16 +35,16 @@ class PlantNodeSettings:
     playout_delay_s: float = param(0.0, 'with use_stamped and real_time: each command acts at '
                                    'its header stamp plus this delay, on arrival if it comes '
                                    'later, and never more than twice this after arrival (choose '
-                                   'it above the sender\'s period; a drive with '
-                                   'a setpoint buffer: the scheduling jitter of the sender and '
-                                   'the middleware no longer reaches the physics); 0: on arrival '
-                                   '[s]', lo=0.0, hi=1.0, read_only=True)
+                                   'it above the sender\'s period; a drive with a setpoint '
+                                   'buffer: the scheduling jitter of the sender and the '
+                                   'middleware no longer reaches the physics); 0: on arrival [s]',
+                                   lo=0.0, hi=1.0, read_only=True)
 
     def __post_init__(self) -> None:
         check(self)
         if self.playout_delay_s > 0.0 and not (self.use_stamped and self.real_time):
-            raise ParamError('playout_delay_s needs use_stamped and real_time: a Twist has no '
-                             'stamp to play it at')
+            raise ParamError('playout_delay_s needs use_stamped and real_time: it plays each '
+                             'command at its stamp, in wall time')
 
 
 PLANT_NODE_SPECS: Final = specs_of(PlantNodeSettings)
