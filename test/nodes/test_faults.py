@@ -115,17 +115,21 @@ def test_use_sim_time_cannot_be_switched_on_at_run_time(ros, procs):
 @pytest.mark.ros
 def test_resuming_after_a_stall_restarts_from_zero(ros, procs):
     """SIGSTOP for 3 s while moving, then SIGCONT: the output restarts at zero and ramps within
-    the limits (the drive had stopped on its own timeout); the stall is reported, WARN."""
-    h = Harness(ros, procs, {'max_acceleration': [0.5] * 6})
+    the limits (the drive had stopped on its own timeout); the stall is reported, WARN.
+
+    Stamped, so that what the node sent before it stopped is told apart by its stamp: a reliable
+    repair of such a sample waits for the stopped writer and can arrive after the resume."""
+    h = Harness(ros, procs, {'max_acceleration': [0.5] * 6, 'use_stamped': True}, stamped=True)
     h.send(0.6, 3.0)
     assert h.x(h.out[-1]) > 0.3
     h.proc.send_signal(signal.SIGSTOP)
-    ros.spin_for(0.5)  # take in what the node sent before it stopped, so it is not counted after
-    n = len(h.out)
-    time.sleep(2.5)  # the rest of the stall: a wall-clock gap is what is under test
+    stopped = ros.node.get_clock().now().nanoseconds
+    time.sleep(3.0)  # a wall-clock gap is what is under test
     h.proc.send_signal(signal.SIGCONT)
     h.send(0.6, 1.0)
-    x = h.xs()[n:]
+    x = np.array([h.x(m) for m in h.out
+                  if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec > stopped])
+    assert len(x) > 50
     assert x[0] <= 2 * SLEW
     assert np.abs(np.diff(x)).max() <= 10 * SLEW
     ros.spin_until(lambda: h.engine_value('stalls') == '1', 5.0, 'the stall in diagnostics')

@@ -27,6 +27,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
@@ -58,6 +59,7 @@ if TYPE_CHECKING:
     from rclpy.parameter import Parameter
 
 SHUTDOWN_STOP_S: Final = 10.0  # a signal leaves this long for the shaped stop
+FINAL_ACK_S: Final = 1.0  # the final zero waits this long for its acknowledgements
 _ENGINE: Final = frozenset(s.name for s in SPECS)
 
 
@@ -408,7 +410,9 @@ class SmootherNode(LifecycleNode):
         return time.monotonic() < self._stop_deadline
 
     def publish_final_zero(self) -> None:
-        """Send one zero command on exit (a step if the shaped stop could not finish)."""
+        """Send one zero command on exit (a step if the shaped stop could not finish), and wait
+        up to ``FINAL_ACK_S`` for every subscriber to acknowledge it: destroyed at once, the
+        publisher could take it with it (a loaded machine lost it)."""
         driver = self._driver
         if driver is None or not self._publishing:
             return
@@ -416,6 +420,9 @@ class SmootherNode(LifecycleNode):
             self.get_logger().warning('exiting before the shaped stop finished: the final zero '
                                       'is a step for the drive')
         self._publish_command([0.0] * 6)
+        if not self._pub.wait_for_all_acked(Duration(seconds=FINAL_ACK_S)):
+            self.get_logger().warning(f'the final zero was not acknowledged within '
+                                      f'{FINAL_ACK_S:g} s')
 
 
 def main(argv: list[str] | None = None) -> int:
