@@ -203,9 +203,10 @@ class PlantNode(LifecycleNode):
         if self._last_cmd_ns is not None and now - self._last_cmd_ns > timeout:
             self._cmd = np.zeros(6)  # the smoother went silent: a real drive would stop
         start = now - round(dt * NS_PER_S)  # each command from when it acts (module docstring)
+        due = bisect.bisect_right(self._arrived, now, key=lambda e: e[0])  # kept in time order
         arrivals = [((a - start) / NS_PER_S if self._settings.real_time else 0.0, c)
-                    for a, c in self._arrived if a <= now]
-        self._arrived = [(a, c) for a, c in self._arrived if a > now]  # played out later
+                    for a, c in self._arrived[:due]]
+        del self._arrived[:due]  # the rest is played out later
         self._x, self._cmd = step_through(self._plant, self._t, self._x, self._cmd, dt, arrivals)
         self._t += dt
         for topic, _, _, data in messages.plant_messages(self._plant, self._x, self._cmd, now):

@@ -13,9 +13,9 @@ engine -- a shaped stop to zero within the limits -- and stops publishing once i
 Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for at
 most ``SHUTDOWN_STOP_S``, then publishes a final zero (acknowledged within ``FINAL_ACK_S``)
 and exits 0; a second signal ends it at once (the final zero is then a step if the crane was
-still moving).  A restarted node begins at
-zero output while the drive may still hold the last command of the previous run: diagnostics
-report the start (WARN ``restarted``) for ``EVENT_WARN_S``.
+still moving).  A restarted node begins at zero output while the drive may still hold the last
+command of the previous run: diagnostics report the start (WARN ``restarted``) for
+``EVENT_WARN_S``.
 """
 
 from __future__ import annotations
