@@ -92,6 +92,24 @@ def test_joint_states_of_every_layout_are_byte_identical_to_rosbags(frame, names
             TS.serialize_cdr(theirs, codec.JOINT_STATE))
 
 
+@pytest.mark.parametrize('frame', ['', 'w', 'ab', 'abc', 'abcd', 'abcde', 'abcdef', 'abcdefg',
+                                   'abcdefgh', 'base_link'])
+def test_stamped_messages_of_every_frame_padding_are_byte_identical_to_rosbags(frame):
+    """The cached frame layout (codec._frame_part) for frames that pad the doubles after them
+    differently, twice (the second from the cache), at stamps before and after 1970."""
+    for stamp in (STAMP, -STAMP - 1):
+        twist = TS.types[codec.TWIST_STAMPED](header=_header(stamp, frame), twist=_twist(V))
+        assert codec.twist_stamped(stamp, frame, V) == bytes(
+            TS.serialize_cdr(twist, codec.TWIST_STAMPED))
+        pose = TS.types[codec.POSE_STAMPED](
+            header=_header(stamp, frame), pose=TS.types['geometry_msgs/msg/Pose'](
+                position=TS.types['geometry_msgs/msg/Point'](x=1.0, y=-2.0, z=0.5),
+                orientation=TS.types['geometry_msgs/msg/Quaternion'](x=0.1, y=0.2, z=0.3,
+                                                                      w=0.9)))
+        assert codec.pose_stamped(stamp, frame, [1.0, -2.0, 0.5], (0.1, 0.2, 0.3, 0.9)) == bytes(
+            TS.serialize_cdr(pose, codec.POSE_STAMPED))
+
+
 def _plain(msg):
     """Nested plain values of an rclpy or a rosbags message (field names are shared)."""
     if hasattr(msg, 'get_fields_and_field_types'):  # rclpy

@@ -39,6 +39,7 @@ _HEADER: Final = b'\x00\x01\x00\x00'  # CDR little endian
 _TWIST = struct.Struct('<4x6d')
 _FLOAT64 = struct.Struct('<4xd')
 _SIX = struct.Struct('<6d')
+_POSE = struct.Struct('<7d')
 _ONE = struct.Struct('<d')
 _STAMP = struct.Struct('<iI')
 
@@ -155,10 +156,24 @@ def twist(vector: Sequence[float]) -> bytes:
 
 def twist_stamped(stamp_ns: int, frame_id: str, vector: Sequence[float]) -> bytes:
     """geometry_msgs/TwistStamped."""
+    return _stamped(stamp_ns, frame_id) + _SIX.pack(*map(float, vector))
+
+
+def _stamped(stamp_ns: int, frame_id: str) -> bytes:
+    """The CDR header, std_msgs/Header and padding of a message whose header is followed by
+    doubles only (TwistStamped, PoseStamped): the stamp and the frame's constant bytes
+    (:func:`_frame_part`)."""
+    sec, nsec = divmod(int(stamp_ns), NS_PER_S)
+    return _HEADER + _STAMP.pack(sec, nsec) + _frame_part(frame_id)
+
+
+@lru_cache(maxsize=16)
+def _frame_part(frame_id: str) -> bytes:
+    """A header's frame id laid out by :class:`_Out`'s rules, padded for the doubles after it."""
     out = _Out()
-    out.header(stamp_ns, frame_id)
-    out.f64s(map(float, vector))
-    return bytes(out.buf)
+    out.header(0, frame_id)
+    out.align(8)
+    return bytes(out.buf[len(_HEADER) + _STAMP.size:])
 
 
 def float64(value: float) -> bytes:
@@ -214,10 +229,8 @@ def _joint_layout(frame_id: str, names: tuple[str, ...], n_pos: int, n_vel: int
 def pose_stamped(stamp_ns: int, frame_id: str, position: Sequence[float],
                  orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)) -> bytes:
     """geometry_msgs/PoseStamped (orientation as x y z w)."""
-    out = _Out()
-    out.header(stamp_ns, frame_id)
-    out.f64s([*map(float, position), *map(float, orientation)])
-    return bytes(out.buf)
+    return _stamped(stamp_ns, frame_id) + _POSE.pack(*map(float, position),
+                                                     *map(float, orientation))
 
 
 def diagnostic_array(stamp_ns: int, entries: Iterable[Entry]) -> bytes:

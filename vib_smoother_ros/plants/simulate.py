@@ -8,6 +8,7 @@ rtol 1e-11) over 60 s of motion on the bridge crane the swing-angle error stays 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -44,7 +45,7 @@ def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, 
     from vib_smoother_ros.plants.kernels import advance
 
     h_max = max_step_s or getattr(plant, 'max_step_s', DEFAULT_STEP_S)
-    n = max(1, int(np.ceil(dt / h_max - 1e-9)))
+    n = max(1, math.ceil(dt / h_max - 1e-9))
     h = dt / n
     return advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
                    plant.kernel, h, n)
