@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vib_smoother_ros.engine.config import SmootherConfig
-from vib_smoother_ros.engine.moves import trapezoid, trapezoid_duration_s
+from vib_smoother_ros.engine.moves import exact_sum, trapezoid, trapezoid_duration_s
 from vib_smoother_ros.engine.smoother import CommandSmoother
 from vib_smoother_ros.shaping.designs import SHAPERS
 
@@ -203,6 +203,18 @@ def test_a_move_longer_than_the_longest_planned_is_refused_at_once():
     assert 'longer than the longest move planned' in reason
     assert eng.status().refused_moves == 1
     assert eng.tick(0)[0] == 0.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(runs=st.lists(st.tuples(st.floats(-1e290, 1e290, allow_subnormal=True),
+                               st.integers(1, 400)), max_size=30))
+def test_exact_sum_is_fsum_bit_for_bit(runs):
+    """The move planner's run-length sum against math.fsum, the correctly rounded sum: runs of
+    equal values (a cruise) and values that never repeat (the fsum branch)."""
+    values = np.array([v for v, n in runs for _ in range(n)], dtype=np.float64)
+    assert exact_sum(values) == math.fsum(values.tolist())
+    singles = np.array([v for v, _ in runs], dtype=np.float64)
+    assert exact_sum(singles) == math.fsum(singles.tolist())
 
 
 @settings(max_examples=80, deadline=None)

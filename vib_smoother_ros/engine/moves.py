@@ -13,6 +13,7 @@ form).
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
@@ -26,9 +27,14 @@ class MoveError(ValueError):
 
 
 MAX_MOVE_TICKS: Final = 1_000_000
-"""The longest move planned [ticks] (2.8 h at 100 Hz).  Planning takes about 0.35 us a tick of
-the move, in the tick that applies it: 40 ms for 10^5 ticks, 0.3 s for 10^6 (2026-12-20, the
-2-core VM); the driver then runs the ticks it missed (README, "Target moves")."""
+"""The longest move planned [ticks] (2.8 h at 100 Hz).  Planning runs in the tick that applies
+the move, in array operations and exact sums over runs of equal samples (:func:`exact_sum`):
+10 ms for 10^5 ticks, 0.12 s for 10^6 (medians of five, 2026-12-21, the 2-core VM), inside the
+default command timeout; a tick held past ``command_timeout_s`` counts as a stall (README,
+"Target moves")."""
+
+LONG_RUNS: Final = 64
+"""Above this many runs of repeated values :func:`exact_sum` hands the whole array to fsum."""
 
 
 def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: float = 0.0
@@ -76,8 +82,33 @@ def trapezoid(distance: float, vmax: float, amax: float, dt: float, *, start: fl
     fits = heights <= ordered
     h = float(heights[int(np.argmax(fits)) if fits.any() else n - 1])
     samples = np.copysign(np.minimum(h, b), distance)
-    samples[n // 2] += distance / dt - math.fsum(samples)  # the last bits on the peak
+    samples[n // 2] += distance / dt - exact_sum(samples)  # the last bits on the peak
     return samples.tolist()
+
+
+def exact_sum(values: FloatArray) -> float:
+    """``math.fsum(values)``, the correctly rounded sum, bit for bit, at array speed for arrays
+    with a few long runs of equal values (a move's cruise).
+
+    Each long run adds its value times its length in exact rational arithmetic; that sum, written
+    exactly as a few doubles, goes to ``math.fsum`` with the values outside the runs.
+    """
+    if values.size == 0:
+        return 0.0
+    starts = np.concatenate(([0], np.flatnonzero(values[1:] != values[:-1]) + 1))
+    lengths = np.diff(np.append(starts, values.size))
+    long = lengths > 1
+    if not long.any() or np.count_nonzero(long) > LONG_RUNS:
+        return math.fsum(values.tolist())
+    firsts = values[starts]
+    runs = sum((Fraction(v) * c for v, c in zip(firsts[long].tolist(), lengths[long].tolist(),
+                                                 strict=True)), Fraction(0))
+    parts = []
+    while runs:  # a dyadic rational: a few doubles hold it exactly
+        part = float(runs)
+        parts.append(part)
+        runs -= Fraction(part)
+    return math.fsum(firsts[~long].tolist() + parts)
 
 
 def _envelope(n: int, vmax: float, a: float) -> FloatArray:
@@ -96,12 +127,12 @@ def _fewest_ticks(area: float, vmax: float, a: float) -> tuple[int, FloatArray]:
     else:
         n = 2 * p + max(0, math.ceil((area - a * p * (p + 1)) / vmax))
     env = _envelope(n, vmax, a)
-    while math.fsum(env) < area:
+    while exact_sum(env) < area:
         n += 1
         env = _envelope(n, vmax, a)
     while n > 1:
         shorter = _envelope(n - 1, vmax, a)
-        if math.fsum(shorter) < area:
+        if exact_sum(shorter) < area:
             break
         n, env = n - 1, shorter
     return n, env
