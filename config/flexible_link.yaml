@@ -62,7 +62,7 @@ smoother:
     synchronize_axes: false
     # time constant of a velocity loop the command drives (a vehicle, a slow drive): the kernel gets a lead 1 + lead_time_s s so that loop follows the shaped command; smoothers of two or more pieces only; 0 for none [s] [0.0, 10.0]
     lead_time_s: 0.0
-    # Twist axis that commands the hoist, up positive (the cable shortens), passed through; with it, pendulum-tuned axes place their kernels along the cable's course the hoist command predicts, while a measured cable length is live (docs/theory.md 4.6); "" for none (""|linear.x|linear.y|linear.z|angular.x|angular.y|angular.z)
+    # Twist axis that commands the hoist, up positive (the cable shortens), passed through; with it, pendulum-tuned axes place their kernels along the cable's course the hoist command predicts, while a measured cable length is live (docs/theory.md 4.6); "" for none; fixed at configure, where the look-ahead's compiled code loads (that load would hold a tick for up to a second) (""|linear.x|linear.y|linear.z|angular.x|angular.y|angular.z) (read-only)
     hoist_axis: ""
     # correct the travel that live retunes would add or lose, so each axis stops where its limited command integrates to
     conserve_distance: true

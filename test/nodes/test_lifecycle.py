@@ -129,3 +129,68 @@ def test_a_default_qos_estop_publisher_raises_no_qos_warning(ros, procs):
     ros.spin_until(latched, 10.0, 'the e-stop to be heard')
     assert proc.poll() is None
     assert 'incompatible' not in procs.log('smoother').lower()
+
+
+@pytest.mark.ros
+def test_lifecycle_cycles_keep_one_tick_timer_end_in_zero_and_keep_the_estop_latch(ros, procs):
+    """Review findings, one process: re-activated while its shaped stop drains, the node ticks
+    at its rate (two timers ran at twice it); cleaned up while draining, the drive's last
+    command is zero (it kept 0.8 m/s); cleanup -> configure -> activate keeps a latched e-stop
+    whose volatile publisher does not repeat itself (the new driver had forgotten it)."""
+    procs.start('smoother_node', '-p', 'autostart:=false', '-p', 'cable_length_m:=1.0',
+                '-p', 'max_acceleration:=[0.5,0.5,0.5,0.5,0.5,0.5]', name='smoother')
+    out, arrivals = [], []
+    ros.node.create_subscription(
+        Twist, 'cmd_vel_smoothed',
+        lambda m: (out.append(m.linear.x), arrivals.append(ros.node.get_clock().now()
+                                                           .nanoseconds)), RELIABLE)
+    cmd = ros.node.create_publisher(Twist, 'cmd_vel', 10)
+    estop = ros.node.create_publisher(Bool, 'estop', 10)
+    lc = Lifecycle(ros, 'smoother')
+    move = Twist()
+    move.linear.x = 0.5
+
+    def push(seconds):
+        for _ in range(round(seconds / 0.02)):
+            cmd.publish(move)
+            ros.spin_for(0.02)
+
+    assert lc.transition(Transition.TRANSITION_CONFIGURE)
+    ros.wait_matched(cmd)
+    assert lc.transition(Transition.TRANSITION_ACTIVATE)
+    push(1.5)
+    assert lc.transition(Transition.TRANSITION_DEACTIVATE)
+    ros.spin_for(0.3)  # still draining
+    assert lc.transition(Transition.TRANSITION_ACTIVATE)
+    push(0.5)
+    start = len(arrivals)
+    push(2.0)
+    span = (arrivals[-1] - arrivals[start]) / 1e9
+    assert (len(arrivals) - start - 1) / span < 130.0  # 100 Hz, not 200
+    assert out[-1] > 0.1
+    assert lc.transition(Transition.TRANSITION_DEACTIVATE)
+    assert lc.transition(Transition.TRANSITION_CLEANUP)  # while the shaped stop drains
+    ros.spin_for(0.5)
+    assert out[-1] == 0.0
+    assert 'the final zero is a step' in procs.log('smoother')
+
+    assert lc.transition(Transition.TRANSITION_CONFIGURE)
+    assert lc.transition(Transition.TRANSITION_ACTIVATE)
+    ros.wait_matched(estop)
+    push(2.0)
+    assert out[-1] > 0.1
+
+    def latched():
+        estop.publish(Bool(data=True))
+        ros.spin_for(0.05)
+        return out[-1] == 0.0 and 'e-stop: output zeroed' in procs.log('smoother')
+    ros.spin_until(latched, 10.0, 'the e-stop to latch')
+    assert lc.transition(Transition.TRANSITION_DEACTIVATE)
+    ros.spin_for(0.3)
+    assert lc.transition(Transition.TRANSITION_CLEANUP)
+    assert lc.transition(Transition.TRANSITION_CONFIGURE)
+    assert lc.transition(Transition.TRANSITION_ACTIVATE)
+    n = len(out)
+    push(1.5)  # the e-stop publisher says nothing more: the latch must hold
+    assert len(out) > n + 50
+    assert max(out[n:]) == 0.0

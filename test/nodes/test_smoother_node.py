@@ -175,6 +175,8 @@ def test_set_parameters_retunes_and_refuses_bad_values_with_reasons(ros, procs):
     assert 'shaper' in bad.reason
     bad = set_params(Parameter('rate_hz', value=200.0))[0]
     assert not bad.successful  # read-only
+    bad = set_params(Parameter('hoist_axis', value='linear.z'))[0]
+    assert not bad.successful  # read-only: its first load would hold a tick (a stall)
     fut = client.get_parameters(['shaper', 'min_length_m'])
     ros.spin_until(fut.done, 10.0, 'get_parameters')
     shaper, min_length = fut.result().values
@@ -326,6 +328,26 @@ def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
     ros.spin_until(stopped, 3.0, 'a zero output after a best-effort e-stop')
     assert h.proc.poll() is None  # it failed in CI when the node had died (test below)
     assert h.engine_value('latched') == 'true' or h.x(h.out[-1]) == 0.0
+
+
+@pytest.mark.ros
+def test_an_unreadable_estop_message_engages_it(ros, procs):
+    """Fail safe (review finding: it was dropped without a word): a message on estop that is
+    not little-endian CDR zeroes and latches the output, with an ERROR line."""
+    h = Harness(ros, procs, {})
+    h.send(0.5, 1.5)
+    assert h.x(h.out[-1]) > 0.05
+    before = len(h.out)
+
+    def stopped():
+        h.estop.publish(b'\x00\x00\x00\x00\x00')  # big-endian CDR: not ours to read
+        h.ros.spin_for(0.05)
+        return any(h.x(m) == 0.0 for m in h.out[before:])
+
+    ros.spin_until(stopped, 5.0, 'a zero output after an unreadable e-stop')
+    assert 'unreadable e-stop message' in procs.log('smoother')
+    h.send(0.5, 0.5)
+    assert h.x(h.out[-1]) == 0.0  # latched
 
 
 @pytest.mark.ros

@@ -133,7 +133,9 @@ class SmootherConfig:
                             'shortens), passed through; with it, pendulum-tuned axes place their '
                             'kernels along the cable\'s course the hoist command predicts, '
                             'while a measured cable length is live (docs/theory.md 4.6); "" for '
-                            'none', choices=('', *AXES))
+                            'none; fixed at configure, where the look-ahead\'s compiled code '
+                            'loads (that load would hold a tick for up to a second)',
+                            choices=('', *AXES), read_only=True)
     conserve_distance: bool = param(True, 'correct the travel that live retunes would add or '
                                     'lose, so each axis stops where its limited command '
                                     'integrates to')

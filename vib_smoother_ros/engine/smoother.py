@@ -335,7 +335,7 @@ class CommandSmoother:
         self._warpable = frozenset(
             axis for axis, tuning in zip(config.shaped, config.tunings, strict=True)
             if self._hoist >= 0 and tuning.name in WARPED_TUNINGS and config.lead_time_s == 0.0)
-        if self._warpable:
+        if config.hoist_axis:  # at construction: a live change of tuning may start the warp
             warm_up()
         for k, configured in enumerate((config.cable_length_m, config.second_length_m)):
             m = self._measured[k]

@@ -98,6 +98,7 @@ class SmootherNode(LifecycleNode):
         self._stopping = False
         self._frame_id = ''
         self._estop = False
+        self._latched = False  # the e-stop latch, kept across cleanup and configure
         self._extra: list[Any] = []  # publishers, subscriptions, timers of a configured node
         self._others: list[str] = []
         self._counts = (0, 0, 0, 0)
@@ -140,6 +141,11 @@ class SmootherNode(LifecycleNode):
         s = self._settings
         self._driver = Driver(self._config, name=self._fqn, feedback=s.feedback(),
                               hardware_id=s.hardware_id)
+        if self._latched:  # a cleanup does not release the e-stop: the new driver starts latched
+            now = self._now_ns()
+            self._driver.estop(now, True)
+            if not self._estop:
+                self._driver.estop(now, False)  # released already: an all-zero command re-arms
         self._pub = self.create_publisher(self._msg, messages.OUTPUT, COMMAND_QOS)
         self._stop_pub = self.create_publisher(JointState, messages.STOP_DISTANCE, 10)
         self._stop_pos_pub = (self.create_publisher(JointState, messages.STOP_POSITION, 10)
@@ -175,10 +181,11 @@ class SmootherNode(LifecycleNode):
             return TransitionCallbackReturn.FAILURE
         self._driver.halt(False)
         self._stopping = False
+        if not self._publishing:  # (re-activated during the shaped stop: it goes on from there)
+            self._driver.note(self._now_ns(), 'restarted: the output began at zero; the drive '
+                              'may still hold the previous command')
         self._publishing = True
-        now = self._now_ns()
-        self._driver.note(now, 'restarted: the output began at zero; the drive may still hold '
-                          'the previous command')
+        self._stop_timers()  # a deactivate's timers still run while its shaped stop drains
         self._tick_timer = self.create_timer(1.0 / self._config.rate_hz, self._on_tick)
         self._watch_timer = self.create_timer(1.0, self._on_watch)
         self.get_logger().info('active')
@@ -193,7 +200,8 @@ class SmootherNode(LifecycleNode):
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Release the driver, publishers, subscriptions and timers (parameters stay)."""
+        """Release the driver, publishers, subscriptions and timers (parameters stay); a shaped
+        stop still draining ends in the final zero (:meth:`publish_final_zero`)."""
         self._release()
         return TransitionCallbackReturn.SUCCESS
 
@@ -204,6 +212,9 @@ class SmootherNode(LifecycleNode):
 
     def _release(self) -> None:
         self._stop_timers()
+        self.publish_final_zero()  # the drive must not keep the last command it was sent
+        if self._driver is not None:
+            self._latched = self._driver.engine.status().latched
         if self._extra or self._driver is not None:
             self._estop_sub.destroy()
         for entity in self._extra:
@@ -310,8 +321,10 @@ class SmootherNode(LifecycleNode):
             return
         try:
             engaged = codec.read_bool(data)
-        except codec.DecodeError:
-            return
+        except codec.DecodeError as err:  # fail safe: an e-stop message we cannot read engages
+            self.get_logger().error(f'unreadable e-stop message ({err}): taken as engaged',
+                                    throttle_duration_sec=2.0)
+            engaged = True
         zero = self._driver.estop(self._now_ns(), engaged)
         if engaged and self._publishing:
             self._publish_command(zero)  # at once, not at the next tick
@@ -411,15 +424,16 @@ class SmootherNode(LifecycleNode):
         return time.monotonic() < self._stop_deadline
 
     def publish_final_zero(self) -> None:
-        """Send one zero command on exit (a step if the shaped stop could not finish), and wait
-        up to ``FINAL_ACK_S`` for every subscriber to acknowledge it: destroyed at once, the
-        publisher could take it with it (a loaded machine lost it)."""
+        """Send one zero command when the command path ends while publishing (exit, cleanup,
+        shutdown; a step if the shaped stop could not finish), and wait up to ``FINAL_ACK_S``
+        for every subscriber to acknowledge it: destroyed at once, the publisher could take it
+        with it (a loaded machine lost it)."""
         driver = self._driver
         if driver is None or not self._publishing:
             return
         if not driver.engine.idle:
-            self.get_logger().warning('exiting before the shaped stop finished: the final zero '
-                                      'is a step for the drive')
+            self.get_logger().warning('the command path ends before the shaped stop finished: '
+                                      'the final zero is a step for the drive')
         self._publish_command([0.0] * 6)
         if not self._pub.wait_for_all_acked(Duration(seconds=FINAL_ACK_S)):
             self.get_logger().warning(f'the final zero was not acknowledged within '
