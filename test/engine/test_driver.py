@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vib_smoother_ros import codec
-from vib_smoother_ros.engine.config import SmootherConfig
+from vib_smoother_ros.engine.config import SmootherConfig, weakenings
 from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN
 from vib_smoother_ros.engine.driver import Driver, run_offline
 from vib_smoother_ros.messages import OUTPUT, tick_messages
@@ -173,6 +173,44 @@ def test_an_engine_fault_ramps_the_last_output_to_zero(monkeypatch):
     assert 'injected' in entry.message
 
 
+def test_after_a_fault_the_engine_restarts_from_zero_instead_of_stepping_back(monkeypatch):
+    """Review finding: 20 faulty ticks ramped the output down while the engine's own state held
+    0.3 m/s, and its first good tick stepped back up by 0.1 a tick.  Now the ramp goes on to
+    zero, the engine restarts from zero there, and the operator's command ramps up again."""
+    d = driver()
+    move(d, 0, 300, v=0.3)
+    healthy = d.engine.tick
+    calls = {'n': 0}
+
+    def flaky(now):
+        calls['n'] += 1
+        if calls['n'] <= 20:
+            raise RuntimeError('injected')
+        return healthy(now)
+    monkeypatch.setattr(d.engine, 'tick', flaky)
+    out = move(d, 300 * P, 1200, v=0.3)
+    step = 0.5 / 100
+    assert np.abs(np.diff(out)).max() <= 1.1 * step + 1e-12
+    assert out.min() == 0.0  # down to zero first
+    assert out[-1] == pytest.approx(0.3)  # then following the operator again
+    assert d.stats.faults == 20
+
+
+def test_a_parameter_change_or_move_queued_before_a_clock_jump_still_acts():
+    """Review finding: a backward jump dropped every queued input stamped after the new time,
+    a parameter change accepted just before it included (the limit never came into force)."""
+    d = driver()
+    move(d, 100 * 10**9, 300)
+    last = 100 * 10**9 + 299 * P
+    d.reconfigure(last + P // 2, d.config.replace(max_velocity=(0.2,) * 6))
+    d.command(last + P // 2, [0.8, 0, 0, 0, 0, 0])  # of the old time base: dropped
+    back = 90 * 10**9
+    out = move(d, back, 600)
+    assert d.stats.clock_jumps == 1
+    assert d.config.max_velocity[0] == 0.2
+    assert out[-1] == pytest.approx(0.2)
+
+
 def test_a_1khz_length_stream_does_not_flood_diagnostics():
     """Lengths at 1 kHz, all different, for 10 s: diagnostics about 1 Hz plus changes of state at
     most every 0.2 s, never one per length."""
@@ -251,3 +289,44 @@ def test_inputs_the_tick_could_not_apply_are_refused_at_the_call(call, why):
     for k in range(3):
         assert np.all(d.tick(k * d.period_ns).command == 0.0)
     assert d.stats.faults == 0
+
+
+def test_shaping_off_is_warn_at_rest_too_and_per_axis():
+    """Review finding: shaper none at rest said 'idle' (OK), and one axis without a shaper said
+    'shaping'.  An axis that synchronize_axes gives a partner's kernel is shaped: no WARN and
+    no weakening logged (the log used to say 'shaping off' for it)."""
+    d = driver(shaper='none')
+    d.tick(0)
+    entry = engine_entry(d.diagnostics(0))
+    assert entry.level == WARN
+    assert 'shaping off: shaper none on linear.x' in entry.message
+    two = {'axes': ('linear.x', 'linear.y'), 'axis_shapers': 'linear.x=none'}
+    d = driver(**two, synchronize_axes=False)
+    d.tick(0)
+    found = {e.name.rsplit(' ', 1)[-1]: e for e in d.diagnostics(0)}
+    assert found['linear.x'].level == WARN
+    assert 'shaping off' in found['linear.x'].message
+    assert found['linear.y'].level == OK
+    synced = SmootherConfig.from_mapping({**BASE, **two})
+    assert synced.unshaped() == ()
+    assert weakenings(synced.replace(axis_shapers=''), synced) == []
+    d = Driver(synced)
+    d.tick(0)
+    assert engine_entry(d.diagnostics(0)).level == OK
+
+
+def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():
+    """Raised limits were only logged: diagnostics now say WARN 'weaker than configured' until
+    the configured values are back.  A smaller soft-limit margin is a weakening too."""
+    d = driver()
+    d.reconfigure(0, d.config.replace(max_velocity=(2.0,) * 6))
+    d.tick(0)
+    entry = engine_entry(d.diagnostics(0))
+    assert entry.level == WARN
+    assert 'weaker than configured: max_velocity (raised on linear.x' in entry.message
+    d.reconfigure(P, d.configured)
+    d.tick(P)
+    assert engine_entry(d.diagnostics(P)).level == OK
+    limited = d.config.replace(soft_limits='linear.x=0.0:10.0')
+    assert weakenings(limited, limited.replace(soft_limit_margin=0.0)) == [
+        'soft_limit_margin: 0.05 -> 0.0 (stops nearer the soft limits)']

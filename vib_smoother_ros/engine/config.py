@@ -296,6 +296,17 @@ class SmootherConfig:
         return Kernel(kernel.name, (*kernel.factors, Lead(self.lead_time_s)),
                       kernel.frequency_hz, kernel.damping_ratio, kernel.notes)
 
+    def unshaped(self) -> tuple[int, ...]:
+        """The shaped axes that run without a shaper: every one in bypass, else those whose
+        shaper is ``none`` and that ``synchronize_axes`` does not give a kernel (an axis tuned
+        like a shaped one takes that axis's kernel)."""
+        if self.mode == 'bypass':
+            return self.shaped
+        shaped_tunings = {t for t, s in zip(self.tunings, self.shapers, strict=True)
+                          if s != 'none'}
+        return tuple(a for a, s, t in zip(self.shaped, self.shapers, self.tunings, strict=True)
+                     if s == 'none' and not (self.synchronize_axes and t in shaped_tunings))
+
     def fallback_design(self, tuning: AxisTuning) -> Kernel:
         """The stale-length fallback: a two-piece smoother at the lowest frequency the length
         range allows (``max_length_m``), which keeps V below 4.72 % for every shorter cable
@@ -324,23 +335,36 @@ SPECS: Final = specs_of(SmootherConfig)
 BY_NAME: Final = {s.name: s for s in SPECS}
 
 
+SHAPING_OFF: Final = frozenset({'mode', 'shaper', 'axis_shapers'})
+"""The parameters whose weakening (:func:`weakened`) is shaping switched off, which the engine's
+status reports as long as it lasts (:meth:`SmootherConfig.unshaped`)."""
+
+
 def weakenings(old: SmootherConfig, new: SmootherConfig) -> list[str]:
-    """What a configuration change weakens in the command path, one line each (naming the
-    parameter, its old and new values): shaping switched off (bypass, shaper none, an axis no
-    longer shaped), limits raised, a longer command timeout or length timeout, the distance
-    correction off, soft limits widened or removed.  smoother_node logs each at WARN."""
+    """What a configuration change weakens in the command path, one line each naming the
+    parameter with its old and new values (:func:`weakened`).  smoother_node logs each at
+    WARN."""
+    return [f'{name}: {getattr(old, name)!r} -> {getattr(new, name)!r} ({why})'
+            for name, why in weakened(old, new)]
+
+
+def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
+    """(parameter, why) for each way ``new`` weakens the command path against ``old``:
+    shaping switched off (bypass, shaper none, an axis no longer shaped), limits raised, a
+    longer command timeout or length timeout, the distance correction off, soft limits widened
+    or removed, a smaller soft-limit margin."""
     out = []
 
     def line(name: str, why: str) -> None:
-        out.append(f'{name}: {getattr(old, name)!r} -> {getattr(new, name)!r} ({why})')
+        out.append((name, why))
 
+    # (an axis newly listed in axes was passed through before: nothing is switched off on it)
+    off = set(new.unshaped()) - set(old.unshaped()) - (set(new.shaped) - set(old.shaped))
     if new.mode == 'bypass' and old.mode != 'bypass':
         line('mode', 'shaping off')
-    off_old = {a for a, s in zip(old.shaped, old.shapers, strict=True) if s == 'none'}
-    off_new = {a for a, s in zip(new.shaped, new.shapers, strict=True) if s == 'none'}
-    if off_new - off_old:
+    elif off:
         line('shaper' if new.shaper != old.shaper else 'axis_shapers', 'shaping off on '
-             + ', '.join(AXES[a] for a in sorted(off_new - off_old)))
+             + ', '.join(AXES[a] for a in sorted(off)))
     if set(old.shaped) - set(new.shaped):
         line('axes', 'no longer shaped: ' + ', '.join(AXES[a] for a in sorted(
             set(old.shaped) - set(new.shaped))))
@@ -360,4 +384,6 @@ def weakenings(old: SmootherConfig, new: SmootherConfig) -> list[str]:
     for i, (a, b) in enumerate(zip(old.travel_limits, new.travel_limits, strict=True)):
         if a is not None and (b is None or b[0] < a[0] or b[1] > a[1]):
             line('soft_limits', f'{AXES[i]} widened or removed')
+    if new.soft_limit_margin < old.soft_limit_margin and any(new.travel_limits):
+        line('soft_limit_margin', 'stops nearer the soft limits')
     return out

@@ -5,10 +5,12 @@ fully qualified name (two smoothers in two namespaces never collide), every stat
 ``hardware_id``, booleans are written ``true``/``false``, and a ``tick rate`` status reports the
 expected against the measured rate in diagnostic_updater's frequency-status keys.  Levels mean
 something: a normal release (the operator letting go, a command timeout) is OK; shaping switched
-off, a stale or refused cable length, a soft-limit hold, a stall, a clock jump or an overloaded
-tick are WARN and say why; a latched e-stop, an engine fault or a second publisher on the output
-topic are ERROR.  smoother_node publishes them as diagnostic_msgs/DiagnosticArray and offline
-replay writes the same entries into its output bag (:mod:`vib_smoother_ros.codec`).
+off (in bypass, or an axis with shaper none, at rest too), a configuration weaker than the one
+configured at start (raised limits and the like, :func:`~.config.weakened`), a stale or refused
+cable length, a soft-limit hold, a stall, a clock jump or an overloaded tick are WARN and say
+why; a latched e-stop, an engine fault or a second publisher on the output topic are ERROR.
+smoother_node publishes them as diagnostic_msgs/DiagnosticArray and offline replay writes the
+same entries into its output bag (:mod:`vib_smoother_ros.codec`).
 """
 
 from __future__ import annotations
@@ -60,11 +62,10 @@ def entries(status: EngineStatus, name: str, *, hardware_id: str = 'vib_smoother
     found = list(conditions)
     if status.latched:
         found.append((ERROR, 'e-stop latched'))
-    shaped_axes = [a for a in status.axes if a.mode != 'pass-through']
-    if any(a.mode == 'bypass' for a in shaped_axes):
+    if any(a.mode == 'bypass' for a in status.axes):
         found.append((WARN, 'shaping off: mode bypass'))
-    elif shaped_axes and all(a.shaper == 'none' for a in shaped_axes) and not status.idle:
-        found.append((WARN, 'shaping off: shaper none'))
+    elif status.unshaped:
+        found.append((WARN, f'shaping off: shaper none on {", ".join(status.unshaped)}'))
     if any(a.fallback for a in status.axes):
         found.append((WARN, 'cable length stale: robust fallback design'))
     if status.length_param_ignored:
@@ -113,7 +114,8 @@ def entries(status: EngineStatus, name: str, *, hardware_id: str = 'vib_smoother
                 'distance_to_go': a.distance_to_go, 'position': a.position,
                 'stop_position': a.stop_position, 'holding': a.holding,
                 'look_ahead': a.look_ahead}
-        why = [w for w, flag in (('robust fallback design', a.fallback),
+        why = [w for w, flag in (('shaping off', a.axis in status.unshaped),
+                                 ('robust fallback design', a.fallback),
                                  ('soft limit holds the command', a.holding)) if flag]
         out.append(Entry(WARN if why else OK, f'{name}: {a.axis}',
                          f'{a.mode}, {a.shaper}' + (f': {"; ".join(why)}' if why else ''),

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
+from vib_smoother_ros.engine.config import SHAPING_OFF, weakened
 from vib_smoother_ros.engine.diagnostics import ERROR, WARN, Entry, entries
 from vib_smoother_ros.engine.smoother import CommandSmoother
 from vib_smoother_ros.engine.tracking import FrequencyTracker
@@ -62,6 +63,7 @@ if TYPE_CHECKING:
 
 ORDER: Final = ('config', 'length', 'position', 'swing', 'move', 'command')
 _RANK: Final = {k: i for i, k in enumerate(ORDER)}
+KEPT_ACROSS_JUMPS: Final = frozenset({'config', 'move'})  # inputs a backward clock jump keeps
 DIAGNOSTICS_PERIOD_S: Final = 1.0  # the steady diagnostics report
 DIAGNOSTICS_MIN_GAP_S: Final = 0.2  # changes of state are reported at most this often
 OFFLINE_TAIL_S: Final = 5.0  # offline runs tick this long past the longest kernel after the input
@@ -133,6 +135,7 @@ class Driver:
                  plant: Plant | None = None, feedback: dict[int, str] | None = None,
                  hardware_id: str = 'vib_smoother', plant_step_s: float | None = None) -> None:
         self.engine = CommandSmoother(config)
+        self.configured = config  # what later reconfigures are weighed against (diagnostics)
         self.name = name
         self.hardware_id = hardware_id
         self.plant = plant
@@ -149,6 +152,7 @@ class Driver:
         self._next_ns: int | None = None
         self._last_ns: int | None = None
         self._last_out = np.zeros(6)
+        self._recovering = False  # after an engine fault, until the output has ramped to zero
         self._last_diag_ns: int | None = None
         self._last_marker: tuple[object, ...] = ()
         self._tick_index = 0
@@ -282,7 +286,10 @@ class Driver:
         elif now_ns < self._last_ns:
             st.clock_jumps += 1
             self._warn(now_ns, f'clock jumped back {(self._last_ns - now_ns) / NS_PER_S:.3g} s')
-            self._queue = [e for e in self._queue if e[0] <= now_ns]
+            # stamps of the old time base lie in the new one's future: commands and measurements
+            # there are dropped (fresh ones come), a parameter change or a move acts now
+            self._queue = [e if e[0] <= now_ns else (now_ns, *e[1:]) for e in self._queue
+                           if e[0] <= now_ns or e[3] in KEPT_ACROSS_JUMPS]
             heapq.heapify(self._queue)
             self.engine.rebase(now_ns)
             self._next_ns = now_ns
@@ -319,11 +326,20 @@ class Driver:
                     due, () if on_slot else tuple(slotted))
 
     def _engine_tick(self, t: int) -> FloatArray:
+        """The engine's tick; after a fault, the last output ramped to zero at the acceleration
+        limit, whatever the engine says meanwhile, and the engine restarted from zero once the
+        output is there (its own state had not seen the ramp: following it again would step)."""
         try:
             out = self.engine.tick(t)
         except Exception as err:  # the tick must never die: ramp to zero, never step or hold
             self.stats.faults += 1
             self.last_fault = f'{type(err).__name__}: {err}'
+            self._recovering = True
+        if self._recovering:
+            if not self._last_out.any():
+                self.engine.restart_from_zero()
+                self._recovering = False
+                return self._last_out.copy()
             cfg = self.config
             step = np.asarray(cfg.max_acceleration) / cfg.rate_hz
             out = self._last_out - np.clip(self._last_out, -step, step)
@@ -399,6 +415,10 @@ class Driver:
                 found.append((WARN, why))
             else:
                 del self._recent[key]
+        weaker = [f'{name} ({why})' for name, why in weakened(self.configured, self.config)
+                  if name not in SHAPING_OFF]  # (those have their own status)
+        if weaker:
+            found.append((WARN, f'weaker than configured: {", ".join(weaker)}'))
         if st.faults:
             found.append((ERROR, f'engine fault, output ramped to zero: {self.last_fault}'))
         extra = self.tracker.report() if self.config.tuning == 'measured' else {}

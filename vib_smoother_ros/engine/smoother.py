@@ -141,6 +141,7 @@ class EngineStatus:
     output_slewed: int  # ticks where the published change was held to 1.1 x the accel limit
     length_param_ignored: bool  # cable_length_m was set while a length stream is live
     last_refusal: str  # why the last move was refused ('' if none)
+    unshaped: tuple[str, ...]  # shaped axes configured to run without a shaper (bypass, none)
 
 
 class _Axis:
@@ -873,7 +874,8 @@ class CommandSmoother:
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
                             release_pending=self._release_pending, halted=self._halted,
                             idle=self.idle, length_param_ignored=self._length_param_ignored,
-                            last_refusal=self._last_refusal, **self._counts)
+                            last_refusal=self._last_refusal,
+                            unshaped=tuple(AXES[a] for a in cfg.unshaped()), **self._counts)
 
     def _moved(self, ax: _Axis) -> float:
         """Input distance of the active move covered so far [unit] (for distance_to_go)."""
