@@ -31,7 +31,7 @@ setup(
     python_requires='>=3.11',
     entry_points={
         'console_scripts': [
-            'vib-smoother = vib_smoother_ros.cli.main:main',
+            'vib-smoother = vib_smoother_ros.cli:run',
             'smoother_node = vib_smoother_ros.nodes.smoother_node:main',
             'plant_node = vib_smoother_ros.nodes.plant_node:main',
         ],

@@ -330,6 +330,102 @@ def test_replay_refuses_to_delete_or_replace_a_folder(tmp_path):
                        ROOT / 'bags' / 'inching', '--overwrite', check=False), 'is an input')
 
 
+_INTERRUPT_AS_SYSTEM_ERROR = """
+import argparse, sys
+from vib_smoother_ros.cli import main as m
+def interrupted(args):
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        raise SystemError('CPUDispatcher(...) returned a result with an exception set')
+class Parser:
+    def parse_args(self, argv):
+        return argparse.Namespace(func=interrupted, command='replay')
+m.build_parser = Parser
+sys.exit(m.main([]))
+"""
+
+
+def test_ctrl_c_that_a_library_turns_into_another_error_is_still_an_interrupt():
+    """Review finding (3 runs in 40 of replay --plant under Ctrl-C): numba's loader turned the
+    interrupt into a SystemError, which printed a traceback and exited 1."""
+    proc = subprocess.run([sys.executable, '-c', _INTERRUPT_AS_SYSTEM_ERROR],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 130
+    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
+
+
+def test_ctrl_c_while_the_console_script_starts_is_one_line():
+    """Review finding: a Ctrl-C in the first second (the imports) printed a traceback."""
+    code = ('import builtins, sys\n'
+            'real = builtins.__import__\n'
+            'def slow(name, *a, **k):\n'
+            '    if name == "vib_smoother_ros.cli.main":\n'
+            '        raise KeyboardInterrupt\n'
+            '    return real(name, *a, **k)\n'
+            'builtins.__import__ = slow\n'
+            'from vib_smoother_ros.cli import run\n'
+            'sys.exit(run())\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=60, check=False)
+    assert proc.returncode == 130
+    assert proc.stderr == 'vib-smoother: interrupted\n'
+
+
+def test_sweep_workers_ignore_the_terminals_ctrl_c():
+    """Processes a sweep starts ignore SIGINT from the start (a Ctrl-C reaches the whole
+    process group; workers still importing printed tracebacks): the sweep handles it."""
+    import multiprocessing
+    import signal
+    from concurrent.futures import ProcessPoolExecutor
+
+    from vib_smoother_ros.bags.sweep import _workers_deaf_to_ctrl_c
+
+    ctx = multiprocessing.get_context('spawn')
+    with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+        with _workers_deaf_to_ctrl_c():
+            fut = pool.submit(signal.getsignal, signal.SIGINT)
+        assert fut.result(timeout=60) == signal.SIG_IGN
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with ProcessPoolExecutor(1, mp_context=ctx) as pool:  # the control: a plain worker
+        assert pool.submit(signal.getsignal, signal.SIGINT).result(
+            timeout=60) is not signal.SIG_IGN
+
+
+def test_a_plot_that_cannot_be_written_leaves_no_other_output(tmp_path):
+    """Review finding: simulate (and identify) wrote their main output, then failed on the
+    plot, exit 2 with the CSV left behind; a .pgf without LaTeX tracebacked."""
+    src = tmp_path / 'cmd.csv'
+    write_log(src, [(k * 0.05, 0.5 if k < 20 else 0.0) for k in range(60)], header='t,linear.x')
+    out = tmp_path / 'state.csv'
+    blocked = tmp_path / 'file'
+    blocked.write_text('a file, not a folder')
+    proc = run('simulate', 'bridge_crane', '--input', src, '--output', out, '--plot',
+               blocked / 'p.png', check=False)
+    one_line_error(proc)
+    assert not out.exists()
+    if not __import__('shutil').which('xelatex'):
+        one_line_error(run('sensitivity', 'zv', '--frequency', '1', '--plot',
+                           tmp_path / 's.pgf', check=False), 'xelatex')
+
+
+def test_json_output_is_strict_json_with_null_for_non_finite_numbers():
+    """Review finding: report --json of a NaN swing wrote NaN, which strict readers refuse."""
+    from vib_smoother_ros.cli.common import json_text
+
+    text = json_text({'residual': math.nan, 'moves': [{'peak': math.inf, 'n': 3}], 'ok': 1.5})
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f'not JSON: {c}')) == {
+        'residual': None, 'moves': [{'peak': None, 'n': 3}], 'ok': 1.5}
+
+
+def test_play_record_takes_the_bag_folder_not_a_file_name(tmp_path):
+    """Review finding: --record X.mcap recorded into X.mcap/, then refused its own single-file
+    copy X.mcap (the folder itself).  Refused before anything is played."""
+    one_line_error(run('play', ROOT / 'bags' / 'full_speed', '--record', tmp_path / 'rec.mcap',
+                       check=False), 'without .mcap')
+    assert not (tmp_path / 'rec.mcap').exists()
+
+
 def test_simulate_writes_state_and_plot(tmp_path):
     """simulate: state CSV with time, joint positions and rates, the swing, and a PNG."""
     src = tmp_path / 'cmd.csv'

@@ -46,6 +46,9 @@ PAYLOAD_POSE: Final = 'payload_pose'
 INPUTS: Final = {'cmd_vel': 'command', 'cable_length': 'length', 'cable_length_2': 'length',
                  'estop': 'estop', 'joint_states': 'joints', 'move_by': 'move', 'move_to': 'move'}
 """smoother_node's input topics and the driver input each becomes."""
+INPUT_TYPES: Final = {'length': codec.FLOAT64, 'estop': codec.BOOL, 'joints': codec.JOINT_STATE,
+                      'move': codec.JOINT_STATE}
+"""The message type of each input but the command (:func:`command_type`)."""
 
 
 def command_type(stamped: bool) -> str:
@@ -152,12 +155,16 @@ def input_events(messages: Iterable[RawMessage], *, stamped: bool,
     Raises
     ------
     codec.DecodeError
-        For a message that does not decode (the caller names the bag).
+        For a message that does not decode or is not of its topic's type (the caller names
+        the bag).
     """
     feedback = dict(feedback or {})
+    types = {**INPUT_TYPES, 'command': command_type(stamped)}
     for m in messages:
         topic = m.topic.lstrip('/')
         kind = INPUTS.get(topic)
+        if kind is not None and m.msgtype != types[kind]:
+            raise codec.DecodeError(f'{m.topic} has type {m.msgtype}, not {types[kind]}')
         if kind == 'command':
             yield m.stamp_ns, kind, decode_command(m.data, stamped=stamped)[0]
         elif kind == 'length' and measurements:

@@ -458,3 +458,44 @@ def test_an_output_that_cannot_be_renamed_leaves_the_old_one(tmp_path, monkeypat
         kept = [p / '.old' for p in tmp_path.glob('.out.csv.partial-*')]
         assert len(kept) == 1
         assert kept[0].read_text() == 'old'
+
+
+@pytest.mark.parametrize(('topic', 'msgtype', 'data', 'plant'), [
+    ('/cable_length', codec.BOOL, codec.boolean(True), 'bridge_crane'),
+    ('/cable_length', codec.FLOAT64, codec.float64(6.0)[:6], 'bridge_crane'),
+    ('/cable_length', codec.TWIST, codec.twist([6.0, 0, 0, 0, 0, 0]), None),
+    ('/estop', codec.TWIST, codec.twist([1.0, 0, 0, 0, 0, 0]), None)])
+def test_inputs_of_the_wrong_type_or_damaged_are_one_line(tmp_path, topic, msgtype, data, plant):
+    """Review findings: a /cable_length that is not a Float64 tracebacked with --plant (the
+    first length was read outside the guard), and one of another type, or an /estop Twist, was
+    read as if it were one (exit 0)."""
+    bag = _bag(tmp_path / 'b', sorted([(topic, msgtype, T0 + 5, data), *_commands()],
+                                      key=lambda m: m[2]))
+    proc = cli('replay', bag, '--params', ROOT / 'config' / 'bridge_crane.yaml', '--output',
+               tmp_path / 'out', *(('--plant', plant) if plant else ()))
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert topic in proc.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+def test_metadata_that_overstates_the_span_does_not_make_replay_run_on(tmp_path):
+    """Review finding: a metadata.yaml whose duration was edited 100x made replay tick through
+    the claimed span (an unbounded run for a large factor).  The replay now ends where the
+    messages give, with the same output as the untouched bag."""
+    bag = _bag(tmp_path / 'b', _commands())
+    edited = tmp_path / 'edited'
+    edited.mkdir()
+    (edited / 'edited.mcap').write_bytes((bag / 'b.mcap').read_bytes())
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    info = meta['rosbag2_bagfile_information']
+    info['duration']['nanoseconds'] *= 100
+    info['relative_file_paths'] = ['edited.mcap']
+    info['files'][0]['path'] = 'edited.mcap'
+    (edited / 'metadata.yaml').write_text(yaml.safe_dump(meta))
+    params = ROOT / 'config' / 'bridge_crane.yaml'
+    good = replay(bag, params, tmp_path / 'good')
+    odd = replay(edited, params, tmp_path / 'odd')
+    assert odd.ticks == good.ticks
+    assert [(m.topic, m.stamp_ns, m.data) for m in iter_messages(tmp_path / 'odd')] == [
+        (m.topic, m.stamp_ns, m.data) for m in iter_messages(tmp_path / 'good')]

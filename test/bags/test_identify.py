@@ -142,11 +142,14 @@ def test_unsuitable_bags_are_one_line_errors(tmp_path):
          codec.twist([0.1 * (k % 7), 0, 0, 0, 0, 0])))])
     no_swing = _bag(tmp_path / 'no_swing', [('/cmd_vel', codec.TWIST, T0, zero)])
     no_command = _bag(tmp_path / 'no_cmd', [_joint(T0 + k * period, 0.0) for k in range(50)])
+    nan_swing = _bag(tmp_path / 'nan_swing', [m for k in range(2000) for m in (  # review finding
+        _joint(T0 + k * period, math.nan if k == 700 else 0.05 * math.cos(k / 10)),
+        ('/cmd_vel_smoothed', codec.TWIST, T0 + k * period, zero))])
     damaged = _bag(tmp_path / 'damaged', [('/cmd_vel_smoothed', codec.TWIST, T0, zero),
                                           ('/joint_states', codec.JOINT_STATE, T0 + 1,
                                            b'\x00\x01\x00\x00\x01')])
     expected = {short: 'sample', busy: 'no free swing', no_swing: 'no swing topic',
-                no_command: 'no drive command', damaged: 'damaged'}
+                no_command: 'no drive command', damaged: 'damaged', nan_swing: 'non-finite'}
     for bag, words in expected.items():
         with pytest.raises(IdentifyError, match=words):
             identify([bag])

@@ -74,7 +74,8 @@ def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus
 
 @pytest.mark.parametrize(('grid', 'word'), [
     ('shapr=zv', 'shapr'), ('shaper=zv,bogus', 'bogus'), ('shaper', 'NAME=V1,V2'),
-    ('vtol=-1', 'vtol')])
+    ('vtol=-1', 'vtol'), ('shaper=zv,[1', '--grid'), ('shaper={a', '--grid'),
+    ('axes=[linear.x]', 'single value'), ('shaper=1', '--grid shaper=1')])
 def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word):
     """Unknown names and bad values fail before any run: one line, exit 2, no output."""
     proc = cli('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
@@ -86,7 +87,50 @@ def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word)
 
 
 def test_an_existing_output_needs_overwrite(corpus, tmp_path):
+    """A sweep's output is replaced with --overwrite (review finding: it asked for
+    --overwrite, then refused it, since the folder was no bag); a folder of other things never
+    is."""
     (tmp_path / 'out').mkdir()
     proc = sweep(corpus / 'one', tmp_path / 'out')
     assert proc.returncode == 2
     assert '--overwrite' in proc.stderr
+    proc = sweep(corpus / 'one', tmp_path / 'out', '--overwrite')
+    assert proc.returncode == 2
+    assert 'not replacing it' in proc.stderr
+    (tmp_path / 'out').rmdir()
+    assert sweep(corpus / 'one', tmp_path / 'out', '--workers', '1').returncode == 0
+    first = (tmp_path / 'out' / 'results.csv').read_bytes()
+    proc = sweep(corpus / 'one', tmp_path / 'out', '--workers', '1', '--overwrite')
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / 'out' / 'results.csv').read_bytes() == first
+
+
+def test_a_bag_with_an_input_of_the_wrong_type_is_an_error_row(corpus, tmp_path):
+    """Review finding: a /cable_length that is not a Float64 aborted the whole sweep with a
+    traceback (the good runs lost)."""
+    from vib_smoother_ros import codec
+    from vib_smoother_ros.bags.io import iter_messages, open_writer
+
+    bad = tmp_path / 'bool_length'
+    with open_writer(bad) as w:
+        for m in iter_messages(corpus / 'one'):
+            kind, data = ((codec.BOOL, codec.boolean(True)) if m.topic == '/cable_length'
+                          else (m.msgtype, m.data))
+            w.write(m.topic, kind, m.stamp_ns, data)
+    proc = cli('sweep', corpus / 'one', bad, '--params', CONFIG, '--plant', 'bridge_crane',
+               '--grid', 'shaper=zv', '--workers', '1', '--output', tmp_path / 'out')
+    assert proc.returncode == 0, proc.stderr
+    with (tmp_path / 'out' / 'results.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [bool(r['error']) for r in rows] == [False, True]
+    assert '/cable_length' in rows[1]['error']
+
+
+@pytest.mark.parametrize('address', ['foo', 'http://x:y:z'])
+def test_a_malformed_dask_address_is_one_line(corpus, tmp_path, address):
+    pytest.importorskip('dask.distributed')
+    proc = sweep(corpus / 'one', tmp_path / 'out', '--dask', address)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert '--dask' in proc.stderr
+    assert not (tmp_path / 'out').exists()

@@ -219,6 +219,10 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
     if len(sig.swing) < 10:
         raise IdentifyError(f'{bag}: {swing_topic} has {len(sig.swing)} sample(s); identify '
                             'needs a recording of free swing')
+    bad = [t for t, v in zip(sig.t_swing, sig.swing, strict=True) if not math.isfinite(v)]
+    if bad:
+        raise IdentifyError(f'{bag}: {swing_topic} has {len(bad)} non-finite sample(s), the first '
+                            f'at {bad[0]:.3f} s; identify needs a recording without them')
     if not sig.command:
         raise IdentifyError(f'{bag}: no drive command (/cmd_vel_smoothed or /cmd_vel) to tell '
                             'free swing from forced motion; name it with --command-topic')

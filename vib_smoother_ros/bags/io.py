@@ -60,7 +60,7 @@ from vib_smoother_ros.bags.mcap_records import (
 )
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable, Iterator
+    from collections.abc import Callable, Iterable, Iterator
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -283,8 +283,11 @@ def is_bag_dir(path: Path) -> bool:
 
 
 def check_output(path: str | Path, *, overwrite: bool, inputs: Iterable[str | Path] = (),
-                 kind: str = 'bag') -> Path:
+                 kind: str | Callable[[Path], bool] = 'bag') -> Path:
     """The output path, checked against the rules of the module docstring.
+
+    ``kind`` is ``'bag'``, ``'file'`` or a test of what an existing output must be for
+    ``--overwrite`` to replace it (a sweep's folder of results).
 
     Raises
     ------
@@ -309,16 +312,20 @@ def check_output(path: str | Path, *, overwrite: bool, inputs: Iterable[str | Pa
             raise BagError(f'{out}: exists and is not a bag; not replacing it')
         if kind == 'file' and not out.is_file():
             raise BagError(f'{out}: exists and is not a file; not replacing it')
+        if callable(kind) and not kind(out):
+            raise BagError(f'{out}: exists and is not an output of this command; not '
+                           'replacing it')
     return out
 
 
 @contextmanager
 def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | Path] = (),
-           kind: str = 'file') -> Iterator[Path]:
+           kind: str | Callable[[Path], bool] = 'file') -> Iterator[Path]:
     """A path to build the output at, which becomes ``path`` only when the block completes.
 
-    ``kind`` is ``'file'`` or ``'bag'`` (a directory the block creates, named like the output so
-    its storage files are too).  On any error, or an interrupt, what was built is removed and
+    ``kind`` is ``'file'``, ``'bag'`` (a directory the block creates, named like the output so
+    its storage files are too) or a test of a directory that may be replaced
+    (:func:`check_output`).  On any error, or an interrupt, what was built is removed and
     ``path`` is left as it was.  The staging folder is only ever one this call created; should
     the old output fail to move back into place, the folder is kept, since it then holds it.
     """

@@ -48,25 +48,33 @@ class ReplaySummary:
     warnings: tuple[str, ...]
 
 
-def _guarded(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float
-             ) -> Iterator[RawMessage]:
-    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp)."""
-    last: int | None = None
+def _guarded(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, start_ns: int,
+             last: list[int]) -> Iterator[RawMessage]:
+    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp), from the
+    bag's declared start on; ``last[0]`` follows the latest stamp read (the end the messages,
+    not the metadata, give)."""
+    last[0] = start_ns
     for m in msgs:
-        if last is not None and m.stamp_ns - last > max_gap_s * NS_PER_S:
-            raise BagError(f'{bag}: a gap of {(m.stamp_ns - last) / NS_PER_S:.6g} s before the '
-                           f'{m.topic} message at {m.stamp_ns} ns; give --max-gap to allow it')
-        last = m.stamp_ns
+        if m.stamp_ns - last[0] > max_gap_s * NS_PER_S:
+            raise BagError(f'{bag}: a gap of {(m.stamp_ns - last[0]) / NS_PER_S:.6g} s before '
+                           f'the {m.topic} message at {m.stamp_ns} ns; give --max-gap to allow '
+                           'it')
+        last[0] = max(last[0], m.stamp_ns)
         yield m
 
 
 def _first_length(bag: str | Path, lo: float, hi: float) -> float | None:
     """The bag's first plausible cable length [m], or None (reads only up to it)."""
     for m in iter_messages(bag, ['/cable_length']):
-        x = codec.read_float64(m.data)
+        try:
+            x = codec.read_float64(m.data)
+        except codec.DecodeError as err:
+            raise BagError(f'{bag}: /cable_length at {m.stamp_ns} ns: {err}') from None
         if math.isfinite(x) and lo <= x <= hi:
             return x
     return None
+
+
 
 
 def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
@@ -128,14 +136,16 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
                     w.write(name, kind, stamp, data)
 
         copied = {f'/{t}' for t in messages.INPUTS} - ({'/joint_states'} if plant else set())
-        raw = _copying(w, _guarded(in_bag, iter_messages(in_bag), max_gap_s), copied)
+        last = [start]
+        raw = _copying(w, _guarded(in_bag, iter_messages(in_bag), max_gap_s, start, last), copied)
         events = messages.input_events(raw, stamped=stamped, feedback=settings.feedback(),
                                        swing_joint=settings.swing_joint
                                        if config.tuning == 'measured' else None,
                                        measurements=plant is None)
         try:
             ticks = run_offline(driver, events, start_ns=start, end_ns=end, on_tick=on_tick,
-                                on_input=on_input, progress=progress)
+                                on_input=on_input, progress=progress,
+                                until=lambda: offline_end_ns(last[0], config))
         except codec.DecodeError as err:
             raise BagError(f'{in_bag}: {err}') from None
         written = w.count

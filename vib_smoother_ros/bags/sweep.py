@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import itertools
 import math
+import signal
 import tempfile
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
@@ -20,18 +23,27 @@ from typing import TYPE_CHECKING, Any, Final
 from vib_smoother_ros.bags.io import BagError
 from vib_smoother_ros.bags.replay import replay
 from vib_smoother_ros.bags.report import report
+from vib_smoother_ros.codec import DecodeError
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterable, Sequence
+    from collections.abc import Callable, Iterable, Iterator, Sequence
 
     from vib_smoother_ros.params import Value
 
 METRICS: Final = ('residual_swing_rad', 'peak_swing_rad', 'delay_s', 'settle_s', 'distance_m')
 """The per-move figures a sweep keeps (report's names and units)."""
-RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError)
+RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError, DecodeError)
+RESULT_FILES: Final = frozenset({'results.csv', 'results.json', 'pareto.png'})
+"""What a sweep writes into its output folder."""
+
+
+def is_sweep_dir(path: Path) -> bool:
+    """True for a sweep's output folder: results.json, and nothing but :data:`RESULT_FILES`."""
+    return path.is_dir() and (path / 'results.json').is_file() and all(
+        p.name in RESULT_FILES for p in path.iterdir())
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +104,22 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             for k, move in enumerate(moves, start=1)]
 
 
+@contextmanager
+def _workers_deaf_to_ctrl_c() -> Iterator[None]:
+    """Processes started in this block ignore SIGINT: a terminal's Ctrl-C goes to the whole
+    process group, and a worker still importing would print its traceback; the sweep itself
+    handles it (the finished runs are written) and the workers end with the pool.  An ignored
+    signal survives exec, and Python leaves it ignored at start-up."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[str, Any]]], None]
               ) -> None:
     """Run on this machine: inline for one worker, else a pool of ``workers`` processes."""
@@ -103,7 +131,8 @@ def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn')) as pool:
-        futures = {pool.submit(run_job, job): job for job in todo}
+        with _workers_deaf_to_ctrl_c():  # the pool starts its processes as jobs are submitted
+            futures = {pool.submit(run_job, job): job for job in todo}
         try:
             for fut in as_completed(futures):
                 done(futures[fut], fut.result())
@@ -125,8 +154,9 @@ def run_dask(todo: Sequence[Job], address: str, workers: int,
     from dask.distributed import Client, LocalCluster, as_completed
 
     if address == 'local':
-        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        with _workers_deaf_to_ctrl_c():
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
         client = Client(cluster)
     else:
         cluster, client = None, Client(address, timeout='10s')

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import sys
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from vib_smoother_ros.bags.replay import MAX_GAP_S
 from vib_smoother_ros.cli.common import (
     CliError,
     add_output_arguments,
+    json_text,
     plot_file,
     progress_bar,
     topic_names,
@@ -85,7 +86,7 @@ def run_report(args: argparse.Namespace) -> None:
     if args.plot:
         write_plot(args.plot, lambda path: plot_report(rep, path), overwrite=args.overwrite,
                    inputs=[args.bag])
-    print(json.dumps(rep.summary) if args.json else format_report(rep))
+    print(json_text(rep.summary) if args.json else format_report(rep))
     if args.plot and not args.json:
         print(f'plot written to {args.plot}')
 
@@ -98,6 +99,9 @@ def run_play(args: argparse.Namespace) -> None:
         raise CliError(f'--rate must be positive, got {args.rate}')
     if args.topics and not args.record:
         raise CliError('--topics names what to record: give --record OUT_BAG as well')
+    if args.record and Path(args.record).suffix == '.mcap':
+        raise CliError(f'--record {args.record}: names the bag folder, without .mcap (OUT_BAG.mcap '
+                       'is the single-file copy written next to it)')
     remap = {}
     for item in args.remap:
         src, sep, dst = item.partition(':=')

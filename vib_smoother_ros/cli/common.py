@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+import shutil
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -81,14 +83,19 @@ def plot_file(path: str | None, *, overwrite: bool, inputs: Iterable[str | Path]
     ``.pdf``, ``.svg`` ...), one matplotlib writes, and it may be written (the output rules)."""
     if path is None:
         return
+    import matplotlib
     from matplotlib.backend_bases import FigureCanvasBase
 
     from vib_smoother_ros.bags.io import check_output
 
     formats = FigureCanvasBase.get_supported_filetypes()
-    if Path(path).suffix.lstrip('.').lower() not in formats:
+    suffix = Path(path).suffix.lstrip('.').lower()
+    if suffix not in formats:
         raise CliError(f'--plot {path}: the suffix names the figure\'s format; use one of '
                        + ' '.join(f'.{f}' for f in sorted(formats)))
+    tex = matplotlib.rcParams['pgf.texsystem']
+    if suffix == 'pgf' and shutil.which(tex) is None:
+        raise CliError(f'--plot {path}: a .pgf figure needs {tex}, which is not installed')
     check_output(path, overwrite=overwrite, inputs=inputs, kind='file')
 
 
@@ -117,6 +124,20 @@ def topic_names(option: str, names: Iterable[str]) -> None:
         except InvalidTopicNameException as err:
             why = str(err).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(':')
             raise CliError(f'{option}: {name!r} is not a topic name: {why}') from None
+
+
+def json_text(obj: object) -> str:
+    """``obj`` as strict JSON, non-finite numbers (a swing that was NaN) as ``null``: NaN and
+    Infinity are not JSON, and strict readers (jq, JavaScript) refuse them."""
+    def clean(x: object) -> object:
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, list | tuple):
+            return [clean(v) for v in x]
+        return x
+    return json.dumps(clean(obj), allow_nan=False)
 
 
 def add_overwrite_argument(p: argparse.ArgumentParser) -> None:

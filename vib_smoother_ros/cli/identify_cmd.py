@@ -3,7 +3,7 @@ and a ``smoother:`` params section the node loads as is."""
 
 from __future__ import annotations
 
-import json
+from contextlib import ExitStack
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
@@ -14,6 +14,7 @@ from vib_smoother_ros.cli.common import (
     CliError,
     add_output_arguments,
     distinct_outputs,
+    json_text,
     plot_file,
     progress_bar,
     write_plot,
@@ -64,14 +65,16 @@ def run_identify(args: argparse.Namespace) -> None:
         ident = identify(args.bags, swing_topic=topic, swing_joint=joint or None,
                          length_topic=args.length_topic, command_topic=args.command_topic,
                          axis=args.axis, progress=bar)
-    if args.output:
-        with staged(args.output, overwrite=args.overwrite, inputs=args.bags) as tmp:
+    with ExitStack() as outputs_done:  # both outputs, or neither (a failed plot keeps none)
+        if args.output:
+            tmp = outputs_done.enter_context(staged(args.output, overwrite=args.overwrite,
+                                                    inputs=args.bags))
             tmp.write_text(params_text(ident, args.bags))
-    if args.plot:
-        write_plot(args.plot, lambda path: plot_identification(ident, str(path)),
-                   overwrite=args.overwrite, inputs=args.bags)
+        if args.plot:
+            write_plot(args.plot, lambda path: plot_identification(ident, str(path)),
+                       overwrite=args.overwrite, inputs=args.bags)
     if args.json:
-        print(json.dumps(ident.as_json()))
+        print(json_text(ident.as_json()))
         return
     print(describe(ident))
     for o in outputs:

@@ -23,13 +23,14 @@ from vib_smoother_ros.cli import (
     view_cmd,
 )
 from vib_smoother_ros.cli.common import CliError
+from vib_smoother_ros.codec import DecodeError
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError
 from vib_smoother_ros.shaping.kernels import ShaperDesignError
 
 USER_ERRORS = (CliError, BagError, ConfigError, ParamError, ParamsFileError, ShaperDesignError,
-               OSError)  # OSError: a file the user named cannot be read or written
+               DecodeError, OSError)  # OSError: a file the user named cannot be read or written
 
 
 def _version() -> str:
@@ -72,16 +73,35 @@ def main(argv: list[str] | None = None) -> int:
         print(f'vib-smoother {args.command}: error: {err}'.splitlines()[0], file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f'vib-smoother {args.command}: interrupted; no partial output was left',
-              file=sys.stderr)
-        # The interrupt can leave a library's objects half-built (numba's compiled kernels
-        # loading); their destructors may then fail at exit, which Python would print as
-        # 'Exception ignored' tracebacks after the line above.  The outputs are cleaned up by now.
-        sys.unraisablehook = _quiet
-        return 130
+        return _interrupted(args.command)
     except BrokenPipeError:  # e.g. piped into head
         return 0
+    except Exception as err:
+        if _from_interrupt(err):  # numba re-raises an interrupt in its loader as SystemError
+            return _interrupted(args.command)
+        raise
     return 0
+
+
+def _from_interrupt(err: BaseException) -> bool:
+    """Whether ``err`` was raised while handling, or because of, a KeyboardInterrupt."""
+    seen: set[int] = set()
+    cause: BaseException | None = err
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
+
+
+def _interrupted(command: str) -> int:
+    print(f'vib-smoother {command}: interrupted; no partial output was left', file=sys.stderr)
+    # The interrupt can leave a library's objects half-built (numba's compiled kernels loading);
+    # their destructors may then fail at exit, which Python would print as 'Exception ignored'
+    # tracebacks after the line above.  The outputs are cleaned up by now.
+    sys.unraisablehook = _quiet
+    return 130
 
 
 if __name__ == '__main__':

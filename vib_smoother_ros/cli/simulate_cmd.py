@@ -140,13 +140,14 @@ def run_simulate(args: argparse.Namespace) -> None:
             joints = plant.joints(x, c)
             w.writerow([f'{tk:.6f}', *(f'{joints[n][0]:.9g}' for n in names),
                         *(f'{joints[n][1]:.9g}' for n in names), f'{plant.swing(x):.9g}'])
+        if args.plot:  # inside: a plot that fails keeps the CSV from being written too
+            from vib_smoother_ros.plots import plot_runs
+
+            write_plot(args.plot, lambda path: plot_runs(runs, str(path), title=plant.name),
+                       overwrite=args.overwrite, inputs=inputs)
     print(f'{plant.name}: {len(t)} samples over {t[-1] - t[0]:.3g} s, peak swing '
           f'{float(runs[0][3].max()):.4g}; state written to {args.output}')
     if args.plot:
-        from vib_smoother_ros.plots import plot_runs
-
-        write_plot(args.plot, lambda path: plot_runs(runs, str(path), title=plant.name),
-                   overwrite=args.overwrite, inputs=inputs)
         print(f'plot written to {args.plot}')
 
 

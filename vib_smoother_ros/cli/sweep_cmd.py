@@ -12,9 +12,19 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from vib_smoother_ros.bags.io import staged
-from vib_smoother_ros.bags.sweep import METRICS, Job, bags_under, jobs, ordered, plot_pareto
+from vib_smoother_ros.bags.sweep import (
+    METRICS,
+    Job,
+    bags_under,
+    is_sweep_dir,
+    jobs,
+    ordered,
+    plot_pareto,
+)
 from vib_smoother_ros.cli.common import CliError, add_output_arguments, progress_bar
+from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.engine.settings import smoother_from_files
+from vib_smoother_ros.params_file import ParamsFileError
 from vib_smoother_ros.plants.registry import PLANT_NAMES
 
 if TYPE_CHECKING:
@@ -58,7 +68,16 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[Value]]]:
             raise CliError(f'--grid takes NAME=V1,V2,..., got {item!r}')
         if name in (n for n, _ in grid):
             raise CliError(f'--grid names {name} twice')
-        grid.append((name, [yaml.safe_load(v.strip()) for v in values.split(',')]))
+        try:
+            parsed = [yaml.safe_load(v.strip()) for v in values.split(',')]
+        except yaml.YAMLError as err:
+            why = str(err).splitlines()[0]
+            raise CliError(f'--grid {item!r}: not a list of values ({why})') from None
+        wrong = [v for v in parsed if not isinstance(v, str | int | float | bool)]
+        if wrong:
+            raise CliError(f'--grid {name}: {wrong[0]!r} is not a single value (a grid takes '
+                           'numbers, strings or booleans)')
+        grid.append((name, parsed))
     return grid
 
 
@@ -87,12 +106,17 @@ def run_sweep(args: argparse.Namespace) -> None:
     names = [n for n, _ in grid]
     bags = bags_under(args.bags)
     todo = jobs(bags, grid, str(args.params), args.plant)
+    smoother_from_files([args.params])  # the file's own errors name the file
     for combo in {j.combo for j in todo}:  # bad names or values fail here, not in a worker
-        smoother_from_files([args.params], overrides=dict(combo))
+        try:
+            smoother_from_files([args.params], overrides=dict(combo))
+        except (ParamsFileError, ConfigError) as err:
+            values = ' '.join(f'{k}={v}' for k, v in combo)
+            raise CliError(f'--grid {values}: {str(err).removeprefix("-p: ")}') from None
     results: dict[int, list[dict[str, Any]]] = {}
     interrupted = False
     with staged(args.output, overwrite=args.overwrite, inputs=[*bags, args.params],
-                kind='bag') as out, \
+                kind=is_sweep_dir) as out, \
             progress_bar(args, f'sweep ({len(todo)} runs)') as bar:
 
         def done(job: Job, rows: list[dict[str, Any]]) -> None:
@@ -107,7 +131,7 @@ def run_sweep(args: argparse.Namespace) -> None:
                 except ImportError:
                     raise CliError('--dask needs the optional extra: pip install '
                                    '"dask[distributed]"') from None
-                except OSError as err:
+                except (OSError, ValueError) as err:  # unreachable, or not an address
                     raise CliError(f'--dask {args.dask}: {err}') from None
             else:
                 from vib_smoother_ros.bags.sweep import run_local

@@ -457,7 +457,7 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
                 end_ns: int, on_tick: Callable[[Tick], None],
                 on_input: Callable[[int, str, Any], None] | None = None,
                 progress: Callable[[float], None] | None = None,
-                max_ticks: int | None = None) -> int:
+                max_ticks: int | None = None, until: Callable[[], int] | None = None) -> int:
     """Drive ``driver`` over time-ordered input ``events`` on exact ticks from ``start_ns``.
 
     ``events`` yields ``(stamp_ns, kind, payload)`` with kinds ``command`` (6-vector), ``length``
@@ -465,7 +465,9 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     (``(axis, value, absolute)``) and ``estop`` (bool); each is given to the driver just before
     the first tick at or after its stamp (the driver orders equal stamps).  ``on_input`` sees every
     input as applied (replay copies them to its output) and an e-stop's immediate zero is passed to
-    ``on_tick`` as a tick of its own.  Returns the number of ticks run.
+    ``on_tick`` as a tick of its own.  Once ``events`` is exhausted, ticking also ends past
+    ``until()`` (the end the input itself gives, when ``end_ns`` comes from metadata that may
+    overstate it).  Returns the number of ticks run.
 
     Raises
     ------
@@ -481,8 +483,12 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     it = iter(events)
     nxt = next(it, None)
     report_every = max(1, n_ticks // 200)
+    ran = n_ticks
     for k in range(n_ticks):
         now = start_ns + k * period
+        if nxt is None and until is not None and now > until():
+            ran = k
+            break
         while nxt is not None and nxt[0] <= now:
             stamp, kind, payload = nxt
             if on_input is not None:
@@ -498,7 +504,7 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
             progress(k / n_ticks)
     if progress is not None:
         progress(1.0)
-    return n_ticks
+    return ran
 
 
 def axis_index(name: str) -> int:
