@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
+from scipy.signal import fftconvolve
 
 from vib_smoother_ros.shaping.kernels import (
     Box,
@@ -48,6 +49,10 @@ if TYPE_CHECKING:
     from vib_smoother_ros.types import FloatArray
 
 _WHOLE = 1e-9  # lengths within this many samples of an integer count as whole
+DIRECT_PRODUCTS: Final = 10**9
+"""Above this many products a factor is convolved by FFT (its rounding is about 1e-16 of the
+largest tap; the taps are then normalised exactly alike): direct convolution is O(n m), hours
+for a 0.01 Hz four-piece at 10 kHz.  Every kernel a node runs is below it."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,7 +177,11 @@ def fir_taps(kernel: Kernel, rate_hz: float) -> FloatArray:
         raise ShaperDesignError(f'rate_hz must be positive and finite, got {rate_hz}')
     taps = np.ones(1)
     for f in kernel.factors:
-        taps = np.convolve(taps, discretize_factor(f, rate_hz).taps)
+        factor = discretize_factor(f, rate_hz).taps
+        if taps.size * factor.size > DIRECT_PRODUCTS:  # a long kernel at a high rate
+            taps = fftconvolve(taps, factor)
+        else:
+            taps = np.convolve(taps, factor)
     return normalise_exactly(taps)
 
 
