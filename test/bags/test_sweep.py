@@ -134,3 +134,17 @@ def test_a_malformed_dask_address_is_one_line(corpus, tmp_path, address):
     assert len(proc.stderr.strip().splitlines()) == 1
     assert '--dask' in proc.stderr
     assert not (tmp_path / 'out').exists()
+
+
+def test_a_sweep_whose_every_run_fails_writes_them_and_exits_2(corpus, tmp_path):
+    """Review finding: without --plant every row was an error ('no run to report', naming a
+    scratch folder), and the command exited 0."""
+    proc = cli('sweep', corpus / 'one', '--params', CONFIG, '--grid', 'shaper=zv', '--workers',
+               '1', '--output', tmp_path / 'out')
+    assert proc.returncode == 2
+    assert 'every run failed' in proc.stderr
+    assert '--plant' in proc.stderr
+    with (tmp_path / 'out' / 'results.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 1
+    assert rows[0]['error'].startswith(f'{corpus / "one"} (replayed): no run to report')

@@ -97,9 +97,9 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             replay(job.bag, job.params_file, out, plant_model=job.plant,
                    overrides=dict(job.combo))
             moves = report(out).summary['runs']['/']['moves']
-        except RUN_ERRORS as err:
-            return [{**base, 'move': None, **dict.fromkeys(METRICS, math.nan),
-                     'error': str(err).splitlines()[0]}]
+        except RUN_ERRORS as err:  # (the scratch bag is named as what it is: the replayed bag)
+            why = str(err).splitlines()[0].replace(str(out), f'{job.bag} (replayed)')
+            return [{**base, 'move': None, **dict.fromkeys(METRICS, math.nan), 'error': why}]
     return [{**base, 'move': k, **{m: move[m] for m in METRICS}, 'error': ''}
             for k, move in enumerate(moves, start=1)]
 
