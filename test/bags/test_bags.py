@@ -497,5 +497,28 @@ def test_metadata_that_overstates_the_span_does_not_make_replay_run_on(tmp_path)
     good = replay(bag, params, tmp_path / 'good')
     odd = replay(edited, params, tmp_path / 'odd')
     assert odd.ticks == good.ticks
+    assert odd.duration_s == good.duration_s
     assert [(m.topic, m.stamp_ns, m.data) for m in iter_messages(tmp_path / 'odd')] == [
         (m.topic, m.stamp_ns, m.data) for m in iter_messages(tmp_path / 'good')]
+
+
+@pytest.mark.parametrize('shift', range(4))
+def test_replay_ends_on_the_tick_the_metadata_gives(tmp_path, shift):
+    """Review finding: the stop after the last message missed rosbag2's end (the last stamp plus
+    1 ns), so a bag whose end fell on the tick grid lost its last tick.  Ticks as many as
+    from start to offline_end_ns(end) on the grid, for last stamps around a grid point."""
+    from vib_smoother_ros.bags.io import bag_span
+    from vib_smoother_ros.engine.driver import offline_end_ns
+    from vib_smoother_ros.engine.settings import smoother_from_files
+
+    params = ROOT / 'config' / 'bridge_crane.yaml'
+    config = smoother_from_files([params])[0]
+    period = round(1e9 / config.rate_hz)
+    tail = offline_end_ns(0, config)
+    msgs = _commands()
+    last = T0 + ((msgs[-1][2] - T0 + tail) // period + 1) * period - tail - 1 - 1 + shift
+    msgs.append(('/cmd_vel', codec.TWIST, last, codec.twist([0.0] * 6)))
+    bag = _bag(tmp_path / 'b', msgs)
+    start, end, _ = bag_span(bag)
+    summary = replay(bag, params, tmp_path / 'out')
+    assert summary.ticks == (offline_end_ns(end, config) - start) // period + 1

@@ -148,3 +148,30 @@ def test_a_sweep_whose_every_run_fails_writes_them_and_exits_2(corpus, tmp_path)
         rows = list(csv.DictReader(fh))
     assert len(rows) == 1
     assert rows[0]['error'].startswith(f'{corpus / "one"} (replayed): no run to report')
+
+
+def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path):
+    """A terminal's Ctrl-C reaches the sweep and its workers alike (review findings: workers
+    still importing printed tracebacks; told to ignore it, they kept the sweep waiting for the
+    runs under way).  Exit 130 soon after, one line, the finished runs written."""
+    import os
+    import signal
+    import time
+
+    values = ','.join(f'{0.01 + 0.01 * k:.2f}' for k in range(30))
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'vib_smoother_ros.cli.main', 'sweep', str(corpus / 'one'),
+         str(corpus / 'two'), '--params', str(CONFIG), '--plant', 'bridge_crane', '--grid',
+         f'vtol={values}', '--workers', '2', '--output', str(tmp_path / 'out'), '--quiet'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(8.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    t0 = time.monotonic()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert 'Traceback' not in err
+    assert err.strip().splitlines()[-1].endswith('interrupted; the finished runs were written')
+    assert time.monotonic() - t0 < 10.0  # not the remaining runs (tens of seconds of them)
+    data = json.loads((tmp_path / 'out' / 'results.json').read_text())
+    assert data['complete'] is False
+    assert data['finished'] < data['runs'] == 60

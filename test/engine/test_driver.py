@@ -313,6 +313,15 @@ def test_shaping_off_is_warn_at_rest_too_and_per_axis():
     d = Driver(synced)
     d.tick(0)
     assert engine_entry(d.diagnostics(0)).level == OK
+    assert weakenings(synced, synced.replace(synchronize_axes=False)) == [
+        'synchronize_axes: True -> False (shaping off on linear.x)']  # not axis_shapers
+    d = driver(shaper='none', length_timeout_s=1.0)  # a stale length's fallback shapes it
+    d.length(0, 3.0)
+    for k in range(300):
+        d.tick(k * P)
+    entry = engine_entry(d.diagnostics(299 * P))
+    assert 'cable length stale' in entry.message
+    assert 'shaping off' not in entry.message
 
 
 def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():

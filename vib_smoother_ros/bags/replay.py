@@ -142,15 +142,17 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
                                        swing_joint=settings.swing_joint
                                        if config.tuning == 'measured' else None,
                                        measurements=plant is None)
+        def real_end() -> int:  # rosbag2's end is its last stamp plus 1 ns
+            return min(end, offline_end_ns(last[0] + 1, config))
+
         try:
             ticks = run_offline(driver, events, start_ns=start, end_ns=end, on_tick=on_tick,
-                                on_input=on_input, progress=progress,
-                                until=lambda: offline_end_ns(last[0], config))
+                                on_input=on_input, progress=progress, until=real_end)
         except codec.DecodeError as err:
             raise BagError(f'{in_bag}: {err}') from None
         written = w.count
     status = driver.engine.status()
-    return ReplaySummary(ticks, counts['inputs'], written, (end - start) / NS_PER_S,
+    return ReplaySummary(ticks, counts['inputs'], written, (real_end() - start) / NS_PER_S,
                          status.refused_commands, status.refused_lengths, tuple(warnings))
 
 

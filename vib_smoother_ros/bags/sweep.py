@@ -11,6 +11,7 @@ row with ``error`` set, never an abort.
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import signal
 import tempfile
@@ -107,9 +108,9 @@ def run_job(job: Job) -> list[dict[str, Any]]:
 @contextmanager
 def _workers_deaf_to_ctrl_c() -> Iterator[None]:
     """Processes started in this block ignore SIGINT: a terminal's Ctrl-C goes to the whole
-    process group, and a worker still importing would print its traceback; the sweep itself
-    handles it (the finished runs are written) and the workers end with the pool.  An ignored
-    signal survives exec, and Python leaves it ignored at start-up."""
+    process group, and a worker still importing would print its traceback; the sweep handles it
+    and ends its workers.  An ignored signal survives exec, and Python leaves it ignored at
+    start-up."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -120,25 +121,32 @@ def _workers_deaf_to_ctrl_c() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+def _run_indexed(job: Job) -> tuple[Job, list[dict[str, Any]]]:
+    """:func:`run_job` for a pool, which gives results in the order they finish."""
+    return job, run_job(job)
+
+
 def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[str, Any]]], None]
               ) -> None:
-    """Run on this machine: inline for one worker, else a pool of ``workers`` processes."""
+    """Run on this machine: inline for one worker, else a pool of ``workers`` processes, which
+    a Ctrl-C (or any error) terminates at once: the runs under way are lost either way."""
     if workers <= 1:
         for job in todo:
             done(job, run_job(job))
         return
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn')) as pool:
-        with _workers_deaf_to_ctrl_c():  # the pool starts its processes as jobs are submitted
-            futures = {pool.submit(run_job, job): job for job in todo}
-        try:
-            for fut in as_completed(futures):
-                done(futures[fut], fut.result())
-        except KeyboardInterrupt:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+    with _workers_deaf_to_ctrl_c():  # the pool starts its processes here
+        pool = multiprocessing.get_context('spawn').Pool(workers)
+    try:
+        for job, rows in pool.imap_unordered(_run_indexed, todo):
+            done(job, rows)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
 
 
 def run_dask(todo: Sequence[Job], address: str, workers: int,
@@ -156,7 +164,8 @@ def run_dask(todo: Sequence[Job], address: str, workers: int,
     if address == 'local':
         with _workers_deaf_to_ctrl_c():
             cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+                                   processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)  # (its warnings on a Ctrl-C)
         client = Client(cluster)
     else:
         cluster, client = None, Client(address, timeout='10s')

@@ -335,9 +335,12 @@ SPECS: Final = specs_of(SmootherConfig)
 BY_NAME: Final = {s.name: s for s in SPECS}
 
 
-SHAPING_OFF: Final = frozenset({'mode', 'shaper', 'axis_shapers'})
+_SHAPING_ORDER: Final = ('mode', 'shaper', 'axis_shapers', 'synchronize_axes', 'axis_tuning',
+                         'tuning')
+SHAPING_OFF: Final = frozenset(_SHAPING_ORDER)
 """The parameters whose weakening (:func:`weakened`) is shaping switched off, which the engine's
-status reports as long as it lasts (:meth:`SmootherConfig.unshaped`)."""
+status reports as long as it lasts (an axis left without a partner's kernel by
+``synchronize_axes`` or the tunings, too)."""
 
 
 def weakenings(old: SmootherConfig, new: SmootherConfig) -> list[str]:
@@ -362,8 +365,10 @@ def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
     off = set(new.unshaped()) - set(old.unshaped()) - (set(new.shaped) - set(old.shaped))
     if new.mode == 'bypass' and old.mode != 'bypass':
         line('mode', 'shaping off')
-    elif off:
-        line('shaper' if new.shaper != old.shaper else 'axis_shapers', 'shaping off on '
+    elif off:  # named by the parameter that changed (SHAPING_OFF's order)
+        changed = [n for n in sorted(SHAPING_OFF, key=_SHAPING_ORDER.index)
+                   if getattr(old, n) != getattr(new, n)]
+        line(changed[0] if changed else 'shaper', 'shaping off on '
              + ', '.join(AXES[a] for a in sorted(off)))
     if set(old.shaped) - set(new.shaped):
         line('axes', 'no longer shaped: ' + ', '.join(AXES[a] for a in sorted(

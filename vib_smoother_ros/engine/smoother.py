@@ -875,7 +875,14 @@ class CommandSmoother:
                             release_pending=self._release_pending, halted=self._halted,
                             idle=self.idle, length_param_ignored=self._length_param_ignored,
                             last_refusal=self._last_refusal,
-                            unshaped=tuple(AXES[a] for a in cfg.unshaped()), **self._counts)
+                            unshaped=self._unshaped(), **self._counts)
+
+    def _unshaped(self) -> tuple[str, ...]:
+        """The shaped axes whose design now is no shaper: every one in bypass, else those with
+        ``none`` that neither ``synchronize_axes`` nor a stale length's fallback shapes."""
+        kernels = self._kernels()
+        return tuple(AXES[a] for a in self.config.shaped
+                     if a not in kernels or kernels[a].name == 'none')
 
     def _moved(self, ax: _Axis) -> float:
         """Input distance of the active move covered so far [unit] (for distance_to_go)."""

@@ -50,9 +50,11 @@ if TYPE_CHECKING:
 
 _WHOLE = 1e-9  # lengths within this many samples of an integer count as whole
 DIRECT_PRODUCTS: Final = 10**9
-"""Above this many products a factor is convolved by FFT (its rounding is about 1e-16 of the
-largest tap; the taps are then normalised exactly alike): direct convolution is O(n m), hours
-for a 0.01 Hz four-piece at 10 kHz.  Every kernel a node runs is below it."""
+"""Above this many products a factor is convolved by FFT (within about 1e-15 of the direct taps;
+they are then normalised exactly alike): direct convolution is O(n m), minutes for a 0.01 Hz
+four-piece at 10 kHz.  The crane configs' kernels are far below it; a node reaches it only near
+the ranges' ends (smoothers for a 500 m cable at 1 kHz), where the FFT also keeps the look-ahead's
+first design inside a tick (0.02 s against 0.24 s)."""
 
 
 @dataclass(frozen=True, slots=True)
