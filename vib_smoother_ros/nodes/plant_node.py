@@ -116,7 +116,7 @@ class PlantNode(LifecycleNode):
         self._last_tick_ns: int | None = None
         self._ticks = self._late = 0
         self._entities: list[Any] = []
-        self._timer = None
+        self._timer = self._diag_timer = None
         if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
@@ -150,14 +150,18 @@ class PlantNode(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Stop stepping (the simulated plant freezes)."""
+        self._stop_timers()
+        return super().on_deactivate(state)
+
+    def _stop_timers(self) -> None:
         for timer in (self._timer, self._diag_timer):
             if timer is not None:
                 self.destroy_timer(timer)
-        self._timer = None
-        return super().on_deactivate(state)
+        self._timer = self._diag_timer = None
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Release publishers and subscriptions."""
+        """Release publishers, subscriptions and, on a shutdown from active, the timers."""
+        self._stop_timers()
         for e in self._entities:
             if hasattr(e, 'publish'):
                 self.destroy_publisher(e)
