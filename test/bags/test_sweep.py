@@ -150,6 +150,7 @@ def test_a_sweep_whose_every_run_fails_writes_them_and_exits_2(corpus, tmp_path)
     assert rows[0]['error'].startswith(f'{corpus / "one"} (replayed): no run to report')
 
 
+@pytest.mark.serial  # two workers saturate both cores for seconds: live node tests would lag
 def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path):
     """A terminal's Ctrl-C reaches the sweep and its workers alike (review findings: workers
     still importing printed tracebacks; told to ignore it, they kept the sweep waiting for the
