@@ -108,30 +108,34 @@ def test_bad_input_is_one_line_and_exit_2(args, word):
     one_line_error(run(*args, check=False), word)
 
 
-_INTERRUPTED_WITH_A_FAILING_DESTRUCTOR = """
-import argparse, sys
-from vib_smoother_ros.cli import main as m
-class HalfBuilt:
-    def __del__(self):
-        raise RuntimeError('a destructor left half-built by the interrupt')
-def interrupted(args):
-    sys.modules['__main__'].kept = HalfBuilt()  # lives until the interpreter's teardown
-    raise KeyboardInterrupt
-class Parser:
-    def parse_args(self, argv):
-        return argparse.Namespace(func=interrupted, command='replay')
-m.build_parser = Parser
-sys.exit(m.main([]))
-"""
+def interrupted_replay(command_body):
+    """Run ``main`` in a fresh interpreter on a 'replay' whose work is ``command_body`` (the
+    body of ``def interrupted(args):``, with ``sys`` imported)."""
+    body = '\n'.join('    ' + line for line in command_body.strip().splitlines())
+    script = ('import argparse, sys\n'
+              'from vib_smoother_ros.cli import main as m\n'
+              f'def interrupted(args):\n{body}\n'
+              'class Parser:\n'
+              '    def parse_args(self, argv):\n'
+              "        return argparse.Namespace(func=interrupted, command='replay')\n"
+              'm.build_parser = Parser\n'
+              'sys.exit(m.main([]))\n')
+    proc = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                          timeout=60, check=False)
+    assert proc.returncode == 130
+    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
 
 
 def test_ctrl_c_is_one_line_even_when_a_destructor_fails_at_exit():
     """Ctrl-C can leave a library's objects half-built (numba loading its kernels); their
     destructors failing at exit must not print tracebacks after the one line."""
-    proc = subprocess.run([sys.executable, '-c', _INTERRUPTED_WITH_A_FAILING_DESTRUCTOR],
-                          capture_output=True, text=True, timeout=60, check=False)
-    assert proc.returncode == 130
-    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
+    interrupted_replay("""
+class HalfBuilt:
+    def __del__(self):
+        raise RuntimeError('a destructor left half-built by the interrupt')
+sys.modules['__main__'].kept = HalfBuilt()  # lives until the interpreter's teardown
+raise KeyboardInterrupt
+""")
 
 
 def test_filter_matches_lfilter_and_passes_the_hoist_through(tmp_path):
@@ -330,29 +334,15 @@ def test_replay_refuses_to_delete_or_replace_a_folder(tmp_path):
                        ROOT / 'bags' / 'inching', '--overwrite', check=False), 'is an input')
 
 
-_INTERRUPT_AS_SYSTEM_ERROR = """
-import argparse, sys
-from vib_smoother_ros.cli import main as m
-def interrupted(args):
-    try:
-        raise KeyboardInterrupt
-    except KeyboardInterrupt:
-        raise SystemError('CPUDispatcher(...) returned a result with an exception set')
-class Parser:
-    def parse_args(self, argv):
-        return argparse.Namespace(func=interrupted, command='replay')
-m.build_parser = Parser
-sys.exit(m.main([]))
-"""
-
-
 def test_ctrl_c_that_a_library_turns_into_another_error_is_still_an_interrupt():
     """Review finding (3 runs in 40 of replay --plant under Ctrl-C): numba's loader turned the
     interrupt into a SystemError, which printed a traceback and exited 1."""
-    proc = subprocess.run([sys.executable, '-c', _INTERRUPT_AS_SYSTEM_ERROR],
-                          capture_output=True, text=True, timeout=60, check=False)
-    assert proc.returncode == 130
-    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
+    interrupted_replay("""
+try:
+    raise KeyboardInterrupt
+except KeyboardInterrupt:
+    raise SystemError('CPUDispatcher(...) returned a result with an exception set')
+""")
 
 
 def test_ctrl_c_while_the_console_script_starts_is_one_line():
