@@ -48,12 +48,11 @@ class ReplaySummary:
     warnings: tuple[str, ...]
 
 
-def _guarded(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, start_ns: int,
-             last: list[int]) -> Iterator[RawMessage]:
-    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp), from the
-    bag's declared start on; ``last[0]`` follows the latest stamp read (the end the messages,
-    not the metadata, give)."""
-    last[0] = start_ns
+def _guarded(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, last: list[int]
+             ) -> Iterator[RawMessage]:
+    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp) from
+    ``last[0]`` (the bag's declared start) on; ``last[0]`` then follows the latest stamp read
+    (the end the messages, not the metadata, give)."""
     for m in msgs:
         if m.stamp_ns - last[0] > max_gap_s * NS_PER_S:
             raise BagError(f'{bag}: a gap of {(m.stamp_ns - last[0]) / NS_PER_S:.6g} s before '
@@ -137,7 +136,7 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
 
         copied = {f'/{t}' for t in messages.INPUTS} - ({'/joint_states'} if plant else set())
         last = [start]
-        raw = _copying(w, _guarded(in_bag, iter_messages(in_bag), max_gap_s, start, last), copied)
+        raw = _copying(w, _guarded(in_bag, iter_messages(in_bag), max_gap_s, last), copied)
         events = messages.input_events(raw, stamped=stamped, feedback=settings.feedback(),
                                        swing_joint=settings.swing_joint
                                        if config.tuning == 'measured' else None,

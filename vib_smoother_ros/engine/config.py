@@ -366,8 +366,7 @@ def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
     if new.mode == 'bypass' and old.mode != 'bypass':
         line('mode', 'shaping off')
     elif off:  # named by the parameter that changed (SHAPING_OFF's order)
-        changed = [n for n in sorted(SHAPING_OFF, key=_SHAPING_ORDER.index)
-                   if getattr(old, n) != getattr(new, n)]
+        changed = [n for n in _SHAPING_ORDER if getattr(old, n) != getattr(new, n)]
         line(changed[0] if changed else 'shaper', 'shaping off on '
              + ', '.join(AXES[a] for a in sorted(off)))
     if set(old.shaped) - set(new.shaped):

@@ -415,8 +415,9 @@ class Driver:
                 found.append((WARN, why))
             else:
                 del self._recent[key]
-        weaker = [f'{name} ({why})' for name, why in weakened(self.configured, self.config)
-                  if name not in SHAPING_OFF]  # (those have their own status)
+        weaker = [] if self.config is self.configured else [
+            f'{name} ({why})' for name, why in weakened(self.configured, self.config)
+            if name not in SHAPING_OFF]  # (those have their own status)
         if weaker:
             found.append((WARN, f'weaker than configured: {", ".join(weaker)}'))
         if st.faults:
