@@ -42,9 +42,10 @@ RESULT_FILES: Final = frozenset({'results.csv', 'results.json', 'pareto.png'})
 
 
 def is_sweep_dir(path: Path) -> bool:
-    """True for a sweep's output folder: results.json, and nothing but :data:`RESULT_FILES`."""
+    """True for a sweep's output folder: results.json, and no entry but the files of
+    :data:`RESULT_FILES` (``--overwrite`` replaces only such a folder, so no user data with it)."""
     return path.is_dir() and (path / 'results.json').is_file() and all(
-        p.name in RESULT_FILES for p in path.iterdir())
+        p.is_file() and p.name in RESULT_FILES for p in path.iterdir())
 
 
 @dataclass(frozen=True, slots=True)
