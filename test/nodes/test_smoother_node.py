@@ -90,6 +90,7 @@ def offline_step_response(values, vx, n):
 
 
 @pytest.mark.ros
+@pytest.mark.serial  # live timing: beside the parallel suite it missed 21-24 of 400 ticks
 def test_step_comes_out_shaped_sample_by_sample(ros, procs):
     """A step on cmd_vel comes out equal, sample by sample, to the engine run offline.
 
