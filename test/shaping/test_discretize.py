@@ -107,16 +107,16 @@ def test_long_kernels_are_convolved_by_fft_to_the_direct_taps(monkeypatch):
     """Review finding: design four-piece at 0.01 Hz and 10 kHz took 351 s (direct convolution
     of 10^6-tap boxes).  Above DIRECT_PRODUCTS the factors go by FFT: the same taps as the
     direct product to 1e-14 of the largest, summing exactly to one."""
-    from scipy.signal import fftconvolve
-
     from vib_smoother_ros.shaping import discretize
+
+    fft_convolve = discretize.fft_convolve
 
     kernel = d.design('four-piece', frequency_hz=0.05)
     direct = fir_taps(kernel, 1000.0)
     calls = []
     monkeypatch.setattr(discretize, 'DIRECT_PRODUCTS', 0)
-    monkeypatch.setattr(discretize, 'fftconvolve',
-                        lambda a, b: calls.append(b.size) or fftconvolve(a, b))
+    monkeypatch.setattr(discretize, 'fft_convolve',
+                        lambda a, b: calls.append(b.size) or fft_convolve(a, b))
     fast = fir_taps(kernel, 1000.0)
     assert calls  # the long kernel went by FFT
     assert fast.size == direct.size == 40001

@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
-from scipy.signal import fftconvolve
 
 from vib_smoother_ros.shaping.kernels import (
     Box,
@@ -181,10 +180,19 @@ def fir_taps(kernel: Kernel, rate_hz: float) -> FloatArray:
     for f in kernel.factors:
         factor = discretize_factor(f, rate_hz).taps
         if taps.size * factor.size > DIRECT_PRODUCTS:  # a long kernel at a high rate
-            taps = fftconvolve(taps, factor)
+            taps = fft_convolve(taps, factor)
         else:
             taps = np.convolve(taps, factor)
     return normalise_exactly(taps)
+
+
+def fft_convolve(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Full linear convolution of ``a`` and ``b`` by real FFTs padded to a power of two: O(N log N)
+    against ``np.convolve``'s O(n m), within about 1e-15 of it for normalised taps (numpy's
+    pocketfft, the transform under scipy.signal.fftconvolve, without importing scipy.signal)."""
+    n = a.size + b.size - 1
+    size = 1 << (n - 1).bit_length()
+    return np.fft.irfft(np.fft.rfft(a, size) * np.fft.rfft(b, size), size)[:n]
 
 
 def taps_delay_s(taps: FloatArray, rate_hz: float) -> float:
@@ -192,5 +200,5 @@ def taps_delay_s(taps: FloatArray, rate_hz: float) -> float:
     return float(np.dot(np.arange(taps.size), taps) / rate_hz)
 
 
-__all__ = ['DiscreteFactor', 'ShaperDesignError', 'discretize_factor', 'fir_taps',
+__all__ = ['DiscreteFactor', 'ShaperDesignError', 'discretize_factor', 'fft_convolve', 'fir_taps',
            'normalise_exactly', 'taps_delay_s', 'undamped_box_params']

@@ -37,15 +37,17 @@ holds it (up positive: the cable shortens); the length stays inside the plausibl
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import TYPE_CHECKING, Final, NamedTuple
 
 import numpy as np
-from numba import njit
 
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from vib_smoother_ros.types import ComplexArray, FloatArray
 
 WARPED_TUNINGS: Final = frozenset({'pendulum'})
@@ -77,7 +79,6 @@ def hoist_course(length_m: float, velocity: float, target: float, accel: float, 
     return np.clip(length_m - risen, lo_m, hi_m)
 
 
-@njit(cache=True)
 def _free_solution(course_m: FloatArray, dt: float, w0: float
                    ) -> ComplexArray:  # pragma: no cover (numba)
     """RK4 of :math:`\\ddot z = -(g - \\ddot L)/L_e\\, z` on the tick grid (L'' by differences),
@@ -107,10 +108,19 @@ def _free_solution(course_m: FloatArray, dt: float, w0: float
     return z
 
 
+@functools.cache
+def _compiled() -> Callable[[FloatArray, float, float], ComplexArray]:
+    """:func:`_free_solution` compiled by numba (imported here: a node or command without a hoist
+    never pays numba's import, about 0.6 s)."""
+    from numba import njit
+
+    return njit(cache=True)(_free_solution)
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the free solution now: at construction, not at the
     first hoist, where it would stall a tick for seconds."""
-    _free_solution(np.array([4.0, 4.1, 4.2]), 0.01, 1.0)
+    _compiled()(np.array([4.0, 4.1, 4.2]), 0.01, 1.0)
 
 
 def swing_solution(course_m: FloatArray, rate_hz: float, w0: float | None = None) -> Swing:
@@ -122,7 +132,7 @@ def swing_solution(course_m: FloatArray, rate_hz: float, w0: float | None = None
     if w0 == own and np.all(course_m == course_m[0]):
         return Swing(w0 * np.arange(course_m.size) / rate_hz,
                      np.full(course_m.size, w0 ** -0.5), w0)
-    z = _free_solution(np.ascontiguousarray(course_m, dtype=np.float64), 1.0 / rate_hz, w0)
+    z = _compiled()(np.ascontiguousarray(course_m, dtype=np.float64), 1.0 / rate_hz, w0)
     return Swing(np.unwrap(np.angle(z)), np.abs(z), w0)
 
 
