@@ -72,7 +72,7 @@ def smoother(env: dict[str, str], *params: str) -> Iterator[tuple[subprocess.Pop
         yield proc, probe
     finally:
         probe.close()
-        for grace in (2.0, 15.0):  # a second SIGINT cuts a shaped stop on exit short
+        for grace in (0.5, 15.0):  # a second SIGINT cuts a shaped stop on exit short
             proc.send_signal(signal.SIGINT)
             try:
                 proc.wait(timeout=grace)
@@ -213,7 +213,7 @@ def run_all(env: dict[str, str], quick: bool) -> dict[str, Any]:
     """Every reliability part, small in quick mode."""
     return {'estop': estop_latency(env, 3 if quick else 20),
             'flood': diagnostics_flood(env, 2.0 if quick else 10.0),
-            'soak': soak(env, 8.0 if quick else 300.0),
+            'soak': soak(env, 4.0 if quick else 300.0),
             'clock_jump': clock_jump(env)}
 
 

@@ -1,6 +1,6 @@
 """The ``vib-smoother`` command line run inside the test process: what the console script runs
-(``cli.main.main``), without an interpreter's start-up per call.  test/test_cli.py runs it as a
-real process."""
+(``cli.main.main``), without an interpreter's start-up per call.  test/test_cli.py checks that
+the console script, as a real process, exits with what this sees."""
 
 import contextlib
 import io

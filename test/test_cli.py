@@ -1,4 +1,7 @@
-"""The ``vib-smoother`` command line as engineers and external checks use it (a real process)."""
+"""The ``vib-smoother`` command line as engineers and external checks use it: in this process
+(``run``, test/inprocess.py: what the console script runs, without an interpreter's start-up
+per call), and as a real process where the process itself is the point (``run_process``: the
+console script's exit code and stderr, a run that must end, Ctrl-C)."""
 
 import json
 import math
@@ -10,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
+from test.inprocess import cli
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import iter_messages, open_writer
 from vib_smoother_ros.shaping.designs import two_piece
@@ -21,8 +25,17 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted((ROOT / 'config').glob('*.yaml'))
 
 
-def run(*args, check=True, timeout=300):
-    proc = subprocess.run([sys.executable, '-m', 'vib_smoother_ros.cli.main', *map(str, args)],
+def run(*args, check=True):
+    """One command line in this process; with ``check`` it must exit 0."""
+    proc = cli(*args)
+    if check:
+        assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def run_process(*args, check=True, timeout=300):
+    """One command line as a real process of the console script."""
+    proc = subprocess.run([str(Path(sys.executable).parent / 'vib-smoother'), *map(str, args)],
                           capture_output=True, text=True, timeout=timeout)
     if check:
         assert proc.returncode == 0, proc.stderr
@@ -48,7 +61,7 @@ def read_csv(path):
 
 def test_version():
     """--version prints the package version and exits 0."""
-    assert run('--version').stdout.startswith('vib-smoother ')
+    assert run_process('--version').stdout.startswith('vib-smoother ')
 
 
 def test_design_json_contract():
@@ -106,6 +119,19 @@ def test_sensitivity_band_and_plot(tmp_path):
 def test_bad_input_is_one_line_and_exit_2(args, word):
     """Bad input: exit code 2 and a one-line message naming the problem, never a traceback."""
     one_line_error(run(*args, check=False), word)
+
+
+@pytest.mark.parametrize('args', [
+    ('design', 'zv', '--frequency', 'abc'), ('design', 'nope', '--frequency', '1'),
+    ('play', ROOT / 'bags' / 'full_speed', '--remap', '/cmd_vel:=bad//name')],
+    ids=['usage', 'design', 'play'])
+def test_the_console_script_fails_as_its_command_does_in_process(args):
+    """The console script, a real process, exits 2 with the very line ``run`` sees in this
+    process: what the in-process tests check is what users get."""
+    proc = run_process(*args, check=False)
+    one_line_error(proc)
+    assert (proc.returncode, proc.stderr) == (run(*args, check=False).returncode,
+                                              run(*args, check=False).stderr)
 
 
 def interrupted_replay(command_body):
@@ -251,8 +277,8 @@ def test_filter_bad_logs_are_one_line_errors(tmp_path, content, words):
     src = tmp_path / 'in.csv'
     src.write_text(content)
     out = tmp_path / 'o.csv'
-    proc = run('filter', 'zv', '--frequency', '1', '--input', src, '--output', out, check=False,
-               timeout=60)
+    proc = run_process('filter', 'zv', '--frequency', '1', '--input', src, '--output', out,
+                       check=False, timeout=60)
     one_line_error(proc, src, *words)
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ['in.csv']

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from test.inprocess import cli as in_process
 from vib_smoother_ros.bags.scenarios import Scenario, _constant_length, _profile, write_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -78,7 +79,7 @@ def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus
     ('axes=[linear.x]', 'single value'), ('shaper=1', '--grid shaper=1')])
 def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word):
     """Unknown names and bad values fail before any run: one line, exit 2, no output."""
-    proc = cli('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
+    proc = in_process('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
                tmp_path / 'out')
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1

@@ -59,9 +59,10 @@ class Processes:
             print(f'----- {f.name} (last {len(tail)} lines) -----', *tail, sep='\n')
 
     def stop_all(self):
-        """SIGINT; a node still running its shaped stop after 2 s gets the second SIGINT that
-        ends it at once (the shaped stop on a signal has its own test); kill what is left."""
-        for grace in (2.0, 10.0):
+        """SIGINT; a node still running after 0.5 s gets the second SIGINT, which cuts a shaped
+        stop short (the shaped stop and the final zero on a signal have their own tests); kill
+        what is left after 10 s."""
+        for grace in (0.5, 10.0):
             for p in self.procs:
                 if p.poll() is None:
                     p.send_signal(signal.SIGINT)

@@ -16,8 +16,9 @@ BUSY = 'while True: pass'
 def test_demo_under_two_busy_processes_removes_99_percent(ros_env, tmp_path):
     """Two busy processes compete for the 2 cores; the demo (live nodes, real DDS) still
     removes >= 99 % of the swing and reports its timing (and any loss)."""
-    s = Scenario('short', 'bridge_crane', 'step', _profile(32.0, (1.0, 8.0, 0, 1.0)),
-                 _constant_length(32.0, 5.0))
+    # 5 m cable (4.5 s period): the shaped move rests near 12.5 s, two periods before the end
+    s = Scenario('short', 'bridge_crane', 'step', _profile(22.0, (1.0, 8.0, 0, 1.0)),
+                 _constant_length(22.0, 5.0))
     bag = write_scenario(s, tmp_path / 'bags')
     busy = [subprocess.Popen([sys.executable, '-c', BUSY]) for _ in range(2)]
     try:

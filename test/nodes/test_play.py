@@ -43,11 +43,27 @@ def play_cli(env, *args):
                           capture_output=True, text=True, timeout=300, env=env)
 
 
+HOISTING = 'hoist_travel'  # its cable, and the smoother's live retune from it, change in play
+
+
+def one_fixture_per_config():
+    """A fixture of every shipped config: the hoisting one for its config, else the shortest.
+    The fixtures of one config differ only in their commands, which the offline replay of every
+    fixture covers (test/bags/test_bags.py); live, each plant and config is played once."""
+    def seconds(bag):
+        meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        return bag.name != HOISTING, meta['duration']['nanoseconds'], bag.name
+    chosen = {}
+    for bag in sorted(FIXTURES, key=seconds):
+        chosen.setdefault(config_of(bag), bag)
+    return sorted(chosen.values())
+
+
 @pytest.mark.ros
-@pytest.mark.parametrize('bag', FIXTURES, ids=lambda p: p.name)
-def test_play_every_fixture_live_lossless_and_record(bag, procs, ros_env, tmp_path):
-    """Each fixture plays into smoother_node + plant_node at 8x; nothing lost; the recording is
-    read back by rosbags and by mcap-ros2-support."""
+@pytest.mark.parametrize('bag', one_fixture_per_config(), ids=lambda p: p.name)
+def test_play_a_fixture_of_every_config_live_lossless_and_record(bag, procs, ros_env, tmp_path):
+    """A fixture of each config plays into smoother_node + plant_node at 8x; nothing lost; the
+    recording is read back by rosbags and by mcap-ros2-support."""
     cfg = str(ROOT / 'config' / f'{config_of(bag)}.yaml')
     procs.start('plant_node', '--params-file', cfg, name='plant')
     procs.start('smoother_node', '--params-file', cfg, name='smoother')
