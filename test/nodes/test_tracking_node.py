@@ -46,7 +46,12 @@ def test_live_tracking_converges_within_three_periods_and_retunes(ros, procs):
     ros.node.create_subscription(Twist, 'cmd_vel_smoothed', out.append, RELIABLE)
     cmd = ros.node.create_publisher(Twist, 'cmd_vel', 10)
     ros.wait_matched(cmd)
-    ros.spin_until(lambda: len(out) > 10 and values(diag, ': engine'), 20.0, 'both running')
+
+    def both_running():  # the smoother starts seconds before the plant (numba): wait for both
+        return (len(out) > 10 and values(diag, ': engine')
+                and ros.node.count_subscribers('cmd_vel_smoothed') >= 2  # this test, the plant
+                and ros.node.count_publishers('joint_states') >= 1)
+    ros.spin_until(both_running, 20.0, 'both running')
     move = Twist()
     move.linear.x = 0.5
     for _ in range(150):  # 3 s at 50 Hz

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
+from scipy.optimize import brentq
 
 from vib_smoother_ros.shaping.kernels import Kernel, residual_vibration
 
@@ -75,8 +76,6 @@ def insensitivity_band(kernel: Kernel, *, level: float = 0.05, max_ratio: float 
     hi_i = i1
     while hi_i < r.size - 1 and inside[hi_i + 1]:
         hi_i += 1
-
-    from scipy.optimize import brentq  # on use: ~0.8 s of start-up the other commands never need
 
     def edge(a: float, b: float) -> float:
         # crossing of the level itself, or of the slack threshold when V sits between the two

@@ -4,8 +4,7 @@ Notation (Huang 2023, ch. 2): :math:`\omega = 2\pi f` the modelled natural frequ
 :math:`\zeta` its damping ratio, :math:`T_1 = 2\pi/(\omega\sqrt{1-\zeta^2})` the damped period,
 :math:`K = e^{-\zeta\pi/\sqrt{1-\zeta^2}}` and :math:`a = \zeta\omega`.  Every function is
 keyword-only, returns a normalised :class:`~vib_smoother_ros.shaping.kernels.Kernel`, and is exact at
-:math:`\zeta = 0` (no 0/0).  scipy.optimize is imported where a design solves equations: the
-closed forms, and every node and command that only uses them, start without its 0.8 s import.
+:math:`\zeta = 0` (no 0/0).
 
 References
 ----------
@@ -31,6 +30,7 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
+from scipy.optimize import brentq, fsolve, least_squares
 
 from vib_smoother_ros.shaping.kernels import (
     Box,
@@ -115,8 +115,6 @@ def _slope(fn: Callable[[float], float], x: float) -> float:
 
 def _solve(equations: Callable[[np.ndarray], list[float]], guess: list[float], what: str
            ) -> np.ndarray:
-    from scipy.optimize import fsolve  # on use (module docstring)
-
     sol, _info, _ier, msg = fsolve(equations, guess, full_output=True, xtol=1e-12)
     if max(abs(r) for r in equations(sol)) > 1e-8:
         raise ShaperDesignError(f'{what}: the design equations did not converge ({msg.strip()})')
@@ -203,8 +201,6 @@ def _fit_band(a: np.ndarray, t: np.ndarray, z: float, v_tol: float
         raise ShaperDesignError('the reference fit has no bounded band at this damping')
     ia, ib = int(inside[0]), int(inside[-1])
 
-    from scipy.optimize import brentq  # on use (module docstring)
-
     def edge(x: float) -> float:
         return float(np.abs(_w(a, t, z, np.array([x]))[0][0])) - v_tol
     lo = float(brentq(edge, r[ia - 1], r[ia], xtol=1e-14))
@@ -254,8 +250,6 @@ def ei_family_design(name: str, v_tol: float, damping_ratio: float
         s2 = level[0] ** 2
         return np.r_[w0.real, w0.imag, (np.abs(wh) ** 2 - s2) / v_tol,
                      (np.conj(wh) * dh).real / v_tol, (np.abs(we) ** 2 - s2) / v_tol]
-
-    from scipy.optimize import least_squares  # on use (module docstring)
 
     sol = least_squares(residuals, np.r_[a0[1:], t0[1:], zeros, humps, v_tol], method='lm',
                         xtol=1e-15, ftol=1e-15, gtol=1e-15)
