@@ -12,7 +12,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 import rclpy
@@ -171,6 +171,11 @@ def soak(env: dict[str, str], seconds: float) -> dict[str, float]:
                 'output_rate_hz': (len(out) - n0) / (time.perf_counter() - tw)}
 
 
+SIM_SPEED: Final = 2.0
+"""The backwards-clock run's /clock advances this many times faster than the wall clock: the
+node ticks on sim time, so the figures are those of a real-time clock, in half the wait."""
+
+
 def clock_jump(env: dict[str, str]) -> dict[str, float]:
     """use_sim_time, moving at 0.8 m/s, /clock jumps back 10 s: sim time from the jump until the
     output is zero, against the kernel's duration (a shaped stop takes about the kernel)."""
@@ -183,7 +188,7 @@ def clock_jump(env: dict[str, str]) -> dict[str, float]:
         clock = probe.node.create_publisher(Clock, '/clock', 10)
         ns = [100_000_000_000]
 
-        def run(seconds: float, vx: float) -> None:
+        def run(seconds: float, vx: float) -> None:  # sim seconds, SIM_SPEED times the wall's
             for _ in range(int(seconds / 0.01)):
                 ns[0] += 10_000_000
                 c = Clock()
@@ -192,7 +197,7 @@ def clock_jump(env: dict[str, str]) -> dict[str, float]:
                 m = Twist()
                 m.linear.x = vx
                 cmd.publish(m)
-                probe.spin(0.01)
+                probe.spin(0.01 / SIM_SPEED)
 
         end = time.monotonic() + 20
         while time.monotonic() < end and not out:
