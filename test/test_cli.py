@@ -113,12 +113,20 @@ def test_sensitivity_band_and_plot(tmp_path):
     (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
-    (('play', ROOT / 'bags' / 'full_speed', '--remap', '/cmd_vel:=bad//name'), 'not a topic'),
-    (('view', '--topics', 'bad topic', '--port', '0'), 'not a topic name'),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):
     """Bad input: exit code 2 and a one-line message naming the problem, never a traceback."""
     one_line_error(run(*args, check=False), word)
+
+
+@pytest.mark.parametrize(('args', 'word'), [
+    (('play', ROOT / 'bags' / 'full_speed', '--remap', '/cmd_vel:=bad//name'), 'not a topic'),
+    (('view', '--topics', 'bad topic', '--port', '0'), 'not a topic name'),
+], ids=['play', 'view'])
+def test_bad_ros_input_is_one_line_and_exit_2(args, word):
+    """The commands that speak ROS, as real processes (a check that failed would play or serve
+    on the default domain, here within a timeout): one line, exit 2."""
+    one_line_error(run_process(*args, check=False, timeout=60), word)
 
 
 @pytest.mark.parametrize('args', [
@@ -437,8 +445,8 @@ def test_json_output_is_strict_json_with_null_for_non_finite_numbers():
 def test_play_record_takes_the_bag_folder_not_a_file_name(tmp_path):
     """Review finding: --record X.mcap recorded into X.mcap/, then refused its own single-file
     copy X.mcap (the folder itself).  Refused before anything is played."""
-    one_line_error(run('play', ROOT / 'bags' / 'full_speed', '--record', tmp_path / 'rec.mcap',
-                       check=False), 'without .mcap')
+    one_line_error(run_process('play', ROOT / 'bags' / 'full_speed', '--record',
+                               tmp_path / 'rec.mcap', check=False, timeout=60), 'without .mcap')
     assert not (tmp_path / 'rec.mcap').exists()
 
 

@@ -347,6 +347,8 @@ def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():
 NO_IMPORT_IN_A_TICK = '''
 import math, sys
 import vib_smoother_ros.nodes.smoother_node  # what the node imports
+from vib_smoother_ros import messages
+from vib_smoother_ros.engine import smoother
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver
 from vib_smoother_ros.shaping.designs import SHAPER_NAMES
@@ -354,16 +356,24 @@ P = 10_000_000
 drivers = [Driver(SmootherConfig.from_mapping({
     'cable_length_m': 4.0, 'axes': ('linear.x',), 'hoist_axis': 'linear.z', 'tuning': tuning,
     'length_timeout_s': 0.0, 'shaper': 'zv'})) for tuning in ('pendulum', 'measured')]
+solved = []
+solve = smoother.swing_solution
+smoother.swing_solution = lambda *a, **k: solved.append(1) or solve(*a, **k)
 before = set(sys.modules)
 for d in drivers:
-    for k in range(3000):
+    for k in range(3000):  # what smoother_node does each tick (_on_tick)
         t = k * P
         d.command(t, [0.5 if k < 300 else 0.0, 0, -0.2 if k < 200 else 0.0, 0, 0, 0])
         d.swing(t, 0.05 * math.sin(2 * math.pi * 0.25 * k / 100))
         d.length(t, 4.0 - 0.002 * min(k, 200))
         if k % 100 == 50 and k // 100 < len(SHAPER_NAMES):
             d.reconfigure(t, d.config.replace(shaper=SHAPER_NAMES[k // 100]))
-        d.tick(t)
+        tick = d.tick(t)
+        if tick.diagnostics is not None:
+            tick.diagnostics = d.diagnostics(tick.stamp_ns)
+        stops = {'trolley': float(d.engine.stop_positions()[0])}
+        messages.tick_messages(tick, stamped=True, shaped=d.config.shaped, stop_positions=stops)
+assert solved  # the look-ahead ran
 assert drivers[1].tracker.accepted() is not None  # the frequency fits ran
 print(' '.join(sorted(set(sys.modules) - before)))
 '''
@@ -372,8 +382,9 @@ print(' '.join(sorted(set(sys.modules) - before)))
 def test_ticks_import_nothing_once_the_driver_is_built():
     """Review finding: scipy.optimize imported on first use stalled the first frequency fit's
     tick for 0.8 s, and live tracking never converged.  In a fresh interpreter, after the
-    node's imports and the Driver's construction, ticks that hoist (numba's look-ahead), fit
-    the swing (tuning measured) and retune to every shaper import no module."""
+    node's imports and the Driver's construction, the node's ticks (tick, diagnostics, stop
+    positions, messages) that hoist (numba's look-ahead), fit the swing (tuning measured) and
+    retune to every shaper import no module."""
     proc = subprocess.run([sys.executable, '-c', NO_IMPORT_IN_A_TICK], capture_output=True,
                           text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
