@@ -460,6 +460,27 @@ def test_an_output_that_cannot_be_renamed_leaves_the_old_one(tmp_path, monkeypat
         assert kept[0].read_text() == 'old'
 
 
+@pytest.mark.parametrize('overwrite', [False, True])
+def test_an_output_that_appears_during_the_work_is_checked_again(tmp_path, overwrite):
+    """Data safety: a file that appears at the output path while the output is built is
+    refused without --overwrite, and a folder that is not a bag is never replaced, even with
+    it; what appeared stays as it was and the staging folder goes."""
+    from vib_smoother_ros.bags.io import staged
+    out = tmp_path / 'rec'
+
+    def build_while_a_folder_appears():
+        with staged(out, overwrite=overwrite, kind='bag') as built:
+            built.mkdir()
+            (built / 'metadata.yaml').write_text('new')
+            out.mkdir()
+            (out / 'notes.txt').write_text('precious')
+    with pytest.raises(BagError, match='exists'):
+        build_while_a_folder_appears()
+    assert (out / 'notes.txt').read_text() == 'precious'
+    assert sorted(p.name for p in out.iterdir()) == ['notes.txt']
+    assert not list(tmp_path.glob('.rec.partial-*'))
+
+
 @pytest.mark.parametrize(('topic', 'msgtype', 'data', 'plant'), [
     ('/cable_length', codec.BOOL, codec.boolean(True), 'bridge_crane'),
     ('/cable_length', codec.FLOAT64, codec.float64(6.0)[:6], 'bridge_crane'),

@@ -328,6 +328,8 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
     (:func:`check_output`).  On any error, or an interrupt, what was built is removed and
     ``path`` is left as it was.  The staging folder is only ever one this call created; should
     the old output fail to move back into place, the folder is kept, since it then holds it.
+    What stands at ``path`` when the block completes is checked again (it may have appeared
+    during the work), so only what the rules allow is ever replaced.
     """
     out = check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -336,6 +338,7 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
     try:
         built = stage / out.name
         yield built
+        check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
         if out.exists():  # only a complete output replaces the old one
             old = stage / '.old'
             out.rename(old)
