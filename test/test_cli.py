@@ -154,10 +154,14 @@ def interrupted_replay(command_body):
               "        return argparse.Namespace(func=interrupted, command='replay')\n"
               'm.build_parser = Parser\n'
               'sys.exit(m.main([]))\n')
+    assert_interrupted(script, 'vib-smoother replay: interrupted; no partial output was left\n')
+
+
+def assert_interrupted(script, line):
+    """``script`` in a fresh interpreter exits 130 with ``line``, the whole of its stderr."""
     proc = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
                           timeout=60, check=False)
-    assert proc.returncode == 130
-    assert proc.stderr == 'vib-smoother replay: interrupted; no partial output was left\n'
+    assert (proc.returncode, proc.stderr) == (130, line)
 
 
 def test_ctrl_c_is_one_line_even_when_a_destructor_fails_at_exit():
@@ -390,10 +394,7 @@ def test_ctrl_c_while_the_console_script_starts_is_one_line():
             'builtins.__import__ = slow\n'
             'from vib_smoother_ros.cli import run\n'
             'sys.exit(run())\n')
-    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                          timeout=60, check=False)
-    assert proc.returncode == 130
-    assert proc.stderr == 'vib-smoother: interrupted\n'
+    assert_interrupted(code, 'vib-smoother: interrupted\n')
 
 
 def test_sweep_workers_ignore_the_terminals_ctrl_c():
