@@ -491,6 +491,27 @@ def test_simulate_bad_names_list_the_valid_ones(tmp_path, extra, word):
                        check=False), word)
 
 
+def test_simulate_refuses_a_diverging_model_a_wild_gap_and_takes_list_values(tmp_path):
+    """Review findings: a softening tank driven past its barrier wrote NaN rows and exited 0; a
+    log stamped in nanoseconds simulated for decades (killed after 60 s of CPU); ``--set`` took
+    no list (``eta``).  Now: one line and exit 2 with nothing written, the --max-gap rule of
+    filter and replay, and list values read as ROS reads ``-p``."""
+    src, out = tmp_path / 'cmd.csv', tmp_path / 'o.csv'
+    write_log(src, [(k * 0.01, 3.0 if k < 300 else 0.0) for k in range(500)], 't,linear.x')
+    one_line_error(run('simulate', 'sloshing_tank', '--set', 'slosh_model=duffing', '--input',
+                       src, '--output', out, check=False), 'diverged', "model's validity")
+    assert not out.exists()
+    ns = tmp_path / 'ns.csv'
+    write_log(ns, [(k * 10_000_000, 0.5) for k in range(50)], 't,linear.x')
+    one_line_error(run('simulate', 'bridge_crane', '--input', ns, '--output', out,
+                       check=False), 'gap', '--max-gap')
+    one_line_error(run('simulate', 'bridge_crane', '--input', src, '--output', out,
+                       '--max-gap', '0', check=False), '--max-gap must be positive')
+    eta = '[1, 1, 0, 0, 0, 0, 1, 1]'
+    assert run('modes', 'flexible_link', '--set', f'eta={eta}').returncode == 0
+    one_line_error(run('modes', 'flexible_link', '--set', 'eta=[1, 1]', check=False), 'eta')
+
+
 def test_move_integrates_to_the_distance_within_the_limits_and_time(tmp_path):
     """move: the command integrates to D within 1 mm, stays within the limits, and lasts no
     longer than the time-optimal profile plus the kernel."""

@@ -157,6 +157,16 @@ def section_values(path: str | Path, node: str, specs: Iterable[ParamSpec], *,
     return loaded
 
 
+def parse_value(text: str) -> object:
+    """A value given on a command line (``-p name:=value``, ``--set NAME=VALUE``), read as
+    YAML as ROS reads ``-p`` (``[1, 2]`` is a list, ``3`` a number); text that is not YAML stays
+    text."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
 def ros_args(argv: Sequence[str]) -> tuple[list[str], dict[str, object]]:
     """The ``--params-file`` paths and ``-p name:=value`` overrides of a ROS command line.
 
@@ -181,8 +191,5 @@ def ros_args(argv: Sequence[str]) -> tuple[list[str], dict[str, object]]:
             name, sep, value = item.partition(':=')
             if not sep or not name:
                 raise ParamsFileError(f'-p {item!r}: expected name:=value')
-            try:
-                overrides[name] = yaml.safe_load(value)
-            except yaml.YAMLError:
-                overrides[name] = value
+            overrides[name] = parse_value(value)
     return files, overrides

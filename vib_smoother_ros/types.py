@@ -14,5 +14,8 @@ AXES: Final = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'an
 """The six components of a geometry_msgs/Twist, in the order every 6-vector here uses."""
 
 NS_PER_S: Final = 1_000_000_000
+MAX_GAP_S: Final = 600.0
+"""Default longest gap [s] between input messages or log rows: a longer one (a wild stamp, a log
+in nanoseconds) is refused rather than ticked through (``--max-gap``)."""
 G: Final = 9.81
 """Gravitational acceleration [m/s^2], as in the book's examples."""

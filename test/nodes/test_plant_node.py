@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
@@ -207,3 +209,54 @@ def test_a_clock_that_goes_back_plays_a_waiting_command_at_once(ros, procs):
     sim[0] -= 10 * 10**9
     advance(1.0, until=moving)
     assert moving()
+
+
+@pytest.mark.ros
+def test_plant_parameters_are_read_only(ros, procs):
+    """Review finding: cable_length_m was accepted at run time (successful) and ignored, the
+    plant simulating 5 m on; it is refused as read-only, like rate_hz."""
+    procs.start('plant_node', '-p', 'model:=bridge_crane', name='plant')
+    client = AsyncParameterClient(ros.node, 'plant')
+    ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
+    fut = client.set_parameters([Parameter('cable_length_m', value=3.0)])
+    ros.spin_until(fut.done, 10.0, 'set_parameters')
+    result = fut.result().results[0]
+    assert not result.successful
+    assert 'read-only' in result.reason
+    fut = client.get_parameters(['cable_length_m'])
+    ros.spin_until(fut.done, 10.0, 'get_parameters')
+    assert fut.result().values[0].double_value == 5.0
+
+
+@pytest.mark.ros
+def test_a_diverging_model_stops_with_an_error_and_no_non_finite_reading(ros, procs):
+    """The softening tank driven past its barrier (3 m/s) diverges after about 1.2 s: the node
+    logs one ERROR, publishes no further state and reports ERROR in diagnostics; it published
+    non-finite joint states before."""
+    procs.start('plant_node', '-p', 'model:=sloshing_tank', '-p', 'slosh_model:=duffing',
+                name='plant')
+    js, diags = [], []
+    ros.node.create_subscription(JointState, 'joint_states', js.append, RELIABLE)
+    ros.node.create_subscription(DiagnosticArray, 'diagnostics', diags.append, RELIABLE)
+    cmd = ros.node.create_publisher(Twist, 'cmd_vel_smoothed', 10)
+    ros.wait_matched(cmd)
+    fast = Twist()
+    fast.linear.x = 3.0
+
+    def failed():
+        return any(s.level[0] == 2 for d in diags for s in d.status)
+
+    for _ in range(500):  # up to 10 s
+        cmd.publish(fast)
+        ros.spin_for(0.02)
+        if failed():
+            break
+    assert failed()
+    assert js  # it ran until then
+    assert all(np.isfinite(m.position).all() and np.isfinite(m.velocity).all() for m in js)
+    error = next(s for d in diags for s in d.status if s.level[0] == 2)
+    assert 'diverged' in error.message
+    count = len(js)
+    ros.spin_for(0.5)
+    assert len(js) == count  # stopped
+    assert 'diverged' in procs.log('plant')

@@ -372,3 +372,42 @@ def test_urdf_joints_are_the_plants_joints(urdf, plant):
     published = set(p.joints(p.initial_state(), np.zeros(6)))
     assert moving
     assert moving <= published
+
+
+@pytest.mark.parametrize(('name', 'values'), [
+    ('quadrotor_slung_load', {'attitude_time_constant_s': 0.001}),
+    ('helicopter_slung_load', {'attitude_time_constant_s': 0.0015}),
+    ('bridge_crane', {'drive_time_constant_s': 0.001, 'drive_max_acceleration': 50.0}),
+    ('double_pendulum', {'hook_mass_kg': 5.0, 'payload_mass_kg': 20000.0,
+                         'rigging_length_m': 0.1}),
+], ids=['quadrotor-1ms-attitude', 'helicopter-1.5ms-attitude', 'crane-1ms-drive',
+        'stiff-rigging'])
+def test_fast_loops_get_substeps_short_enough_for_rk4(name, values):
+    """A 1 ms drive or attitude loop, or a 100 Hz rigging mode, within the parameter ranges: the
+    fixed 5 ms step diverged to NaN (quadrotor, rigging) or settled at the wrong speed (drive,
+    0.95 for 1 m/s).  The substep now follows the fastest loop: the state matches DOP853."""
+    plant = make_plant(name, values)
+    rate = 20.0
+    cmd = np.zeros((40, 6))
+    cmd[:20, 0] = 1.0
+    state = lambda x: x  # noqa: E731 (every state variable, not only the swing)
+    tr, err = dop853_error(plant, cmd, rate, state)
+    assert np.isfinite(tr.x).all()
+    assert err < 1e-6 * max(1.0, float(np.abs(tr.x).max()))
+
+
+@pytest.mark.parametrize('name', ['bridge_crane', 'dual_crane'])
+@pytest.mark.parametrize(('tau', 'speed', 'limit'), [(0.05, 1.0, 0.5), (0.5, 1.0, 0.05),
+                                                     (1.0, 2.0, 0.5)])
+def test_the_hoist_stops_at_min_cable_m(name, tau, speed, limit):
+    """Hoisting up into the limit: the cable never gets shorter than ``min_cable_m``, and it
+    gets there.  The stop law was -rate/tau from the limit on: 0.45 m for a 0.5 m limit at the
+    defaults, and a negative cable (-0.45 m, -1.26 m) for a slow drive."""
+    plant = make_plant(name, {'cable_length_m': 3.0, 'min_cable_m': limit,
+                              'drive_time_constant_s': tau})
+    cmd = np.zeros((1500, 6))
+    cmd[:, 2] = speed
+    tr = simulate(plant, cmd, 50.0)
+    length = np.array([plant.cable_length(x) for x in tr.x])
+    assert length.min() >= limit - 1e-9
+    assert length[-1] == pytest.approx(limit, abs=1e-3)

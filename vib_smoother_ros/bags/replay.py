@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING
 
 from vib_smoother_ros import codec, messages
 from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages, open_writer
@@ -22,7 +22,7 @@ from vib_smoother_ros.engine.driver import Driver, offline_end_ns, run_offline
 from vib_smoother_ros.engine.settings import smoother_from_files
 from vib_smoother_ros.plants.registry import make_plant, plant_def
 from vib_smoother_ros.plants.settings import plant_from_files
-from vib_smoother_ros.types import NS_PER_S
+from vib_smoother_ros.types import MAX_GAP_S, NS_PER_S
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator
@@ -31,8 +31,6 @@ if TYPE_CHECKING:
     from vib_smoother_ros.bags.io import BagWriter, RawMessage
     from vib_smoother_ros.engine.driver import Tick
     from vib_smoother_ros.plants.base import Plant
-
-MAX_GAP_S: Final = 600.0  # default: a longer gap between input messages is refused
 
 
 @dataclass(frozen=True, slots=True)

@@ -28,6 +28,7 @@ from vib_smoother_ros.codec import DecodeError
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError
+from vib_smoother_ros.plants.simulate import DivergenceError
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -36,7 +37,8 @@ if TYPE_CHECKING:
 
 METRICS: Final = ('residual_swing_rad', 'peak_swing_rad', 'delay_s', 'settle_s', 'distance_m')
 """The per-move figures a sweep keeps (report's names and units)."""
-RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError, DecodeError)
+RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError, DecodeError,
+                     DivergenceError)
 RESULT_FILES: Final = frozenset({'results.csv', 'results.json', 'pareto.png'})
 """What a sweep writes into its output folder."""
 

@@ -6,11 +6,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vib_smoother_ros.bags.replay import MAX_GAP_S
 from vib_smoother_ros.cli.common import (
     CliError,
+    add_max_gap_argument,
     add_output_arguments,
     json_text,
+    max_gap_s,
     plot_file,
     progress_bar,
     topic_names,
@@ -31,9 +32,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--plant', choices=PLANT_NAMES, metavar='MODEL',
                    help='simulate this plant behind the smoother: ' + ', '.join(PLANT_NAMES))
     p.add_argument('--output', required=True, metavar='OUT_BAG', help='bag to write')
-    p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',
-                   help=f'refuse a gap between messages longer than this [s] (default '
-                   f'{MAX_GAP_S:g})')
+    add_max_gap_argument(p, 'messages')
     add_output_arguments(p)
     p.set_defaults(func=run_replay)
 
@@ -63,11 +62,10 @@ def run_replay(args: argparse.Namespace) -> None:
     """Offline replay, deterministic, no DDS."""
     from vib_smoother_ros.bags.replay import replay
 
-    if not args.max_gap > 0.0:
-        raise CliError(f'--max-gap must be positive, got {args.max_gap}')
+    gap = max_gap_s(args)
     with progress_bar(args, 'replay') as bar:
         s = replay(args.bag, args.params, args.output, plant_model=args.plant,
-                   overwrite=args.overwrite, max_gap_s=args.max_gap, progress=bar)
+                   overwrite=args.overwrite, max_gap_s=gap, progress=bar)
     for w in s.warnings:
         print(f'vib-smoother replay: warning: {w}', file=sys.stderr)
     refused = (f'; refused {s.refused_commands} command(s) and {s.refused_lengths} cable '

@@ -14,6 +14,7 @@ from vib_smoother_ros.engine.config import BY_NAME
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.shaping.designs import DERIVATIVES, SHAPER_NAMES, design
 from vib_smoother_ros.shaping.tuning import pendulum_hz
+from vib_smoother_ros.types import MAX_GAP_S
 
 if TYPE_CHECKING:
     import argparse
@@ -76,6 +77,20 @@ def positive_rate(rate: float) -> float:
     if not (math.isfinite(rate) and 0.0 < rate <= 100_000.0):
         raise CliError(f'--rate must be in (0, 100000] Hz, got {rate}')
     return rate
+
+
+def add_max_gap_argument(p: argparse.ArgumentParser, between: str) -> None:
+    """``--max-gap S``: the longest gap ``between`` inputs (default :data:`MAX_GAP_S`)."""
+    p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',
+                   help=f'refuse a gap between {between} longer than this [s] (default '
+                   f'{MAX_GAP_S:g})')
+
+
+def max_gap_s(args: argparse.Namespace) -> float:
+    """The ``--max-gap`` given, checked positive."""
+    if not args.max_gap > 0.0:
+        raise CliError(f'--max-gap must be positive, got {args.max_gap}')
+    return float(args.max_gap)
 
 
 def plot_file(path: str | None, *, overwrite: bool, inputs: Iterable[str | Path] = ()) -> None:

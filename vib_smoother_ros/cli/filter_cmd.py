@@ -11,8 +11,10 @@ from vib_smoother_ros.cli import csvlog
 from vib_smoother_ros.cli.common import (
     CliError,
     add_design_arguments,
+    add_max_gap_argument,
     add_output_arguments,
     design_frequency_hz,
+    max_gap_s,
     positive_rate,
     progress_bar,
 )
@@ -26,9 +28,6 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
 
     from vib_smoother_ros.engine.driver import Tick
-
-MAX_GAP_S = 600.0
-
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
@@ -44,8 +43,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--max-acceleration', type=float, metavar='A',
                    help='acceleration limit of every axis [m/s^2, rad/s^2] (default: the params, '
                    'else 0.5)')
-    p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',
-                   help=f'refuse a gap between rows longer than this [s] (default {MAX_GAP_S:g})')
+    add_max_gap_argument(p, 'rows')
     p.add_argument('--input', required=True, metavar='IN.csv', help='command log to smooth')
     p.add_argument('--output', required=True, metavar='OUT.csv', help='smoothed log to write')
     add_output_arguments(p)
@@ -94,9 +92,8 @@ def _events(path: str, t0: float, max_gap_s: float, has_length: bool
 
 def run_filter(args: argparse.Namespace) -> None:
     """Check the log, run the driver over it at the tick rate, write the smoothed commands."""
-    if not (args.max_gap > 0.0):
-        raise CliError(f'--max-gap must be positive, got {args.max_gap}')
-    info = csvlog.scan(args.input, max_gap_s=args.max_gap)
+    gap = max_gap_s(args)
+    info = csvlog.scan(args.input, max_gap_s=gap)
     config = config_from_args(args, info.columns)
     driver = Driver(config, name='filter')
     t0 = info.t_first
@@ -112,7 +109,7 @@ def run_filter(args: argparse.Namespace) -> None:
             if tick.ticks:  # not an e-stop's immediate zero
                 out.writerow([repr(t0 + tick.stamp_ns / NS_PER_S),
                               *(repr(float(tick.command[i])) for i in cols)])
-        run_offline(driver, _events(args.input, t0, args.max_gap, info.has_length),
+        run_offline(driver, _events(args.input, t0, gap, info.has_length),
                     start_ns=0, end_ns=end, on_tick=on_tick, progress=bar)
     s = driver.engine.status()
     if s.refused_commands or s.refused_lengths:

@@ -27,10 +27,13 @@ from vib_smoother_ros.codec import DecodeError
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError
+from vib_smoother_ros.plants.simulate import DivergenceError
 from vib_smoother_ros.shaping.kernels import ShaperDesignError
 
 USER_ERRORS = (CliError, BagError, ConfigError, ParamError, ParamsFileError, ShaperDesignError,
-               DecodeError, OSError)  # OSError: a file the user named cannot be read or written
+               DecodeError, DivergenceError, OSError)
+"""Errors of the user's input: one line, exit 2 (OSError: a file named cannot be read or
+written; DivergenceError: plant parameters or a motion beyond the model's validity)."""
 
 
 def _version() -> str:

@@ -16,9 +16,11 @@ from vib_smoother_ros.cli import csvlog
 from vib_smoother_ros.cli.common import (
     CliError,
     add_design_arguments,
+    add_max_gap_argument,
     add_output_arguments,
     design_frequency_hz,
     distinct_outputs,
+    max_gap_s,
     plot_file,
     positive_rate,
     write_plot,
@@ -26,6 +28,7 @@ from vib_smoother_ros.cli.common import (
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver
 from vib_smoother_ros.engine.moves import trapezoid, trapezoid_duration_s
+from vib_smoother_ros.params_file import parse_value
 from vib_smoother_ros.plants.base import modes
 from vib_smoother_ros.plants.registry import PLANT_NAMES, make_plant, plant_def
 from vib_smoother_ros.plants.settings import plant_from_files
@@ -49,6 +52,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--plot', metavar='FILE.png', help='plot commands and swing over time')
     p.add_argument('--compare', metavar='CMD2.csv',
                    help='a second command log drawn beside the first in the plot')
+    add_max_gap_argument(p, 'rows')
     add_output_arguments(p)
     p.set_defaults(func=run_simulate)
 
@@ -92,17 +96,19 @@ def plant_from_args(args: argparse.Namespace) -> Plant:
         name, sep, value = item.partition('=')
         if not sep:
             raise CliError(f'--set takes NAME=VALUE, got {item!r}')
-        values[name.strip()] = value.strip()
+        values[name.strip()] = parse_value(value.strip())
     return make_plant(args.plant, values)
 
 
-def _run_log(plant: Plant, path: str) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-    """Times, commands and states of the plant over a command log (zero-order hold)."""
+def _run_log(plant: Plant, path: str, gap_s: float
+             ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Times, commands and states of the plant over a command log (zero-order hold), refusing a
+    gap between rows over ``gap_s`` [s] (a log in nanoseconds would simulate for decades)."""
     t: list[float] = []
     cmd: list[list[float]] = []
     x = plant.initial_state()
     xs = [x]
-    for _, row in csvlog.rows(path):
+    for _, row in csvlog.rows(path, max_gap_s=gap_s):
         if t and row['t'] > t[-1]:
             x = step(plant, t[-1] - t[0], x, np.asarray(cmd[-1]), row['t'] - t[-1])
             xs.append(x)
@@ -121,15 +127,16 @@ def run_simulate(args: argparse.Namespace) -> None:
     distinct_outputs(output=args.output, plot=args.plot)
     inputs = [p for p in (args.input, args.params, args.compare) if p]
     plot_file(args.plot, overwrite=args.overwrite, inputs=inputs)
+    gap = max_gap_s(args)
     plant = plant_from_args(args)
-    info = csvlog.scan(args.input)
+    info = csvlog.scan(args.input, max_gap_s=gap)
     if info.has_length:
         print(f'vib-smoother simulate: note: the {csvlog.LENGTH} column of {args.input} is '
               f'ignored; {plant.name} simulates its own hoist', file=sys.stderr)
-    t, cmd, xs = _run_log(plant, args.input)
+    t, cmd, xs = _run_log(plant, args.input, gap)
     runs = [(Path(args.input).stem, t, cmd, np.array([plant.swing(x) for x in xs]))]
     if args.plot and args.compare:
-        t2, cmd2, xs2 = _run_log(plant, args.compare)
+        t2, cmd2, xs2 = _run_log(plant, args.compare, gap)
         runs.append((Path(args.compare).stem, t2, cmd2, np.array([plant.swing(x) for x in xs2])))
     with staged(args.output, overwrite=args.overwrite, inputs=inputs) as tmp, \
             tmp.open('w', newline='') as fh:

@@ -33,11 +33,14 @@ command timeout runs from when the last one acts; a clock that goes back makes w
 once.  The e-stop's zero is a stamped command too: it acts the delay after the smoother sent it.
 
 Plant parameters are declared from the plant registry, read-only (another plant is a restart).
+A model that diverges (:class:`~vib_smoother_ros.plants.simulate.DivergenceError`) stops: one ERROR
+line, no further messages but diagnostics at ERROR, never a non-finite reading.
 """
 
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import sys
 from typing import TYPE_CHECKING, Any, Final
 
@@ -52,7 +55,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from vib_smoother_ros import codec, messages
-from vib_smoother_ros.engine.diagnostics import OK, WARN, Entry
+from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN, Entry
 from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
@@ -70,7 +73,7 @@ from vib_smoother_ros.plants.settings import (
     PlantNodeSettings,
     plant_from_files,
 )
-from vib_smoother_ros.plants.simulate import step_through
+from vib_smoother_ros.plants.simulate import DivergenceError, step_through
 from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
@@ -96,8 +99,9 @@ class PlantNode(LifecycleNode):
                                                      namespace=self.get_namespace(),
                                                      overrides=overrides)
         entry = plant_def(settings.model)
+        plant_specs = [dataclasses.replace(s, read_only=True) for s in entry.specs()]
         values = load_node_parameters(
-            self, (*PLANT_NODE_SPECS, *entry.specs()), args,
+            self, (*PLANT_NODE_SPECS, *plant_specs), args,
             extra_known={s.name for e in map(plant_def, [settings.model]) for s in e.specs()})
         self._settings = build(PlantNodeSettings, {k: v for k, v in values.items()
                                                    if k in PLANT_NODE_NAMES}, what='plant')
@@ -115,6 +119,7 @@ class PlantNode(LifecycleNode):
         self._last_cmd_ns: int | None = None
         self._last_tick_ns: int | None = None
         self._ticks = self._late = 0
+        self._diverged = ''  # why the model stopped (DivergenceError), '' while it runs
         self._entities: list[Any] = []
         self._timer = self._diag_timer = None
         if self._settings.autostart:
@@ -211,7 +216,15 @@ class PlantNode(LifecycleNode):
         arrivals = [((a - start) / NS_PER_S if self._settings.real_time else 0.0, c)
                     for a, c in self._arrived[:due]]
         del self._arrived[:due]  # the rest is played out later
-        self._x, self._cmd = step_through(self._plant, self._t, self._x, self._cmd, dt, arrivals)
+        try:
+            self._x, self._cmd = step_through(self._plant, self._t, self._x, self._cmd, dt,
+                                              arrivals)
+        except DivergenceError as err:  # publish nothing more: a non-finite state is no reading
+            self._diverged = str(err)
+            self.get_logger().error(f'{err}; the simulation stops (restart the node)')
+            self.destroy_timer(self._timer)
+            self._timer = None
+            return
         self._t += dt
         for topic, _, _, data in messages.plant_messages(self._plant, self._x, self._cmd, now):
             self._pubs[topic].publish(data)
@@ -221,8 +234,9 @@ class PlantNode(LifecycleNode):
     def _on_diagnostics(self) -> None:
         late = self._late / self._ticks if self._ticks else 0.0
         late_commands = self._late_commands / self._commands if self._commands else 0.0
-        level = WARN if max(late, late_commands) > 0.01 else OK
-        message = ('late ticks: the physics integrated the real elapsed time' if late > 0.01 else
+        level = ERROR if self._diverged else WARN if max(late, late_commands) > 0.01 else OK
+        message = (self._diverged if self._diverged else
+                   'late ticks: the physics integrated the real elapsed time' if late > 0.01 else
                    'late commands: acted on arrival, after their playout time'
                    if late_commands > 0.01 else 'stepping')
         values = {'ticks': str(self._ticks), 'late_ticks': str(self._late),

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Final, NamedTuple, Protocol
 
 import numpy as np
 
@@ -145,6 +145,25 @@ def _jacobian(plant: Plant, x: FloatArray | None, eps: float) -> FloatArray:
         dx[i] = eps * max(1.0, abs(x0[i]))
         jac[:, i] = (plant.rhs(0.0, x0 + dx, u) - plant.rhs(0.0, x0 - dx, u)) / (2 * dx[i])
     return jac
+
+
+STIFF_STEP: Final = 0.2
+"""The largest :math:`h|\\lambda|` an RK4 substep ``h`` takes, :math:`\\lambda` the plant's fastest
+eigenvalue at rest (:func:`stable_step_s`).  RK4 is stable up to :math:`h|\\lambda| = 2.8` on
+the real axis; at 0.2 its local error is :math:`(h\\lambda)^5/120 < 3 \\cdot 10^{-6}` of the
+state's change.  Every shipped config stays at :math:`h|\\lambda| \\le 0.11` with its 5 ms."""
+
+
+def stable_step_s(plant: Plant, step_s: float) -> float:
+    """The RK4 substep [s] for ``plant``: ``step_s``, or less where a fast loop needs it.
+
+    A drive or attitude loop of time constant :math:`\\tau` is an eigenvalue :math:`-1/\\tau`, and
+    a stiff rigging a high mode.  Either makes a fixed 5 ms step diverge or settle wrong below
+    :math:`\\tau \\approx 2` ms.  The bound is :data:`STIFF_STEP` over the spectral radius of the
+    Jacobian at rest.
+    """
+    radius = float(np.abs(np.linalg.eigvals(_jacobian(plant, None, 1e-6))).max())
+    return min(step_s, STIFF_STEP / radius) if radius > 0.0 else step_s
 
 
 def loop_time_constant_s(plant: Plant, state: str, eps: float = 1e-6) -> float:

@@ -71,11 +71,19 @@ def drive_acceleration(command: float, velocity: float, time_constant_s: float,
 @njit(cache=True)
 def hoist_acceleration(length_m: float, rate: float, up_command: float, time_constant_s: float,
                        max_acceleration: float, min_length_m: float) -> float:
-    """Cable length acceleration [m/s^2]: a drive tracking ``-up_command`` (an up command
-    shortens the cable) that stops at ``min_length_m``."""
-    acc = drive_acceleration(-up_command, rate, time_constant_s, max_acceleration)
-    if length_m <= min_length_m and rate + acc * 1e-3 < 0.0:
-        acc = -rate / time_constant_s  # stop at the top limit
+    r"""Cable length acceleration [m/s^2]: a drive tracking ``-up_command`` (an up command
+    shortens the cable) that stops at ``min_length_m``, as a hoist's slow-down limit does.
+
+    Within :math:`d = L - L_{min}` of the limit the up speed is held to
+    :math:`\min(\sqrt{a_{max} d},\ d/(4\tau))`: braking at half the acceleration limit, and near
+    the limit a position loop critically damped with the drive's lag, so the cable stops at the
+    limit rather than :math:`\tau \dot L` past it.  At or past the limit a shortening cable
+    brakes at the full limit."""
+    d = max(length_m - min_length_m, 0.0)
+    up = min(up_command, math.sqrt(max_acceleration * d), d / (4.0 * time_constant_s))
+    acc = drive_acceleration(-up, rate, time_constant_s, max_acceleration)
+    if d == 0.0 and rate < 0.0:
+        acc = max_acceleration  # at the top limit: brake at once
     return acc
 
 

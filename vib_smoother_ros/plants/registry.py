@@ -19,6 +19,7 @@ from vib_smoother_ros.plants.aerial import (
     QuadrotorParams,
     QuadrotorSlungLoad,
 )
+from vib_smoother_ros.plants.base import stable_step_s
 from vib_smoother_ros.plants.cranes import (
     BridgeCrane,
     DoublePendulumParams,
@@ -29,6 +30,7 @@ from vib_smoother_ros.plants.cranes import (
 from vib_smoother_ros.plants.dual import DualCrane, DualCraneParams
 from vib_smoother_ros.plants.link import FlexibleLink, LinkParams
 from vib_smoother_ros.plants.payload import BeamParams, DistributedPayloadCrane
+from vib_smoother_ros.plants.simulate import DEFAULT_STEP_S
 from vib_smoother_ros.plants.sloshing import (
     LinkSloshing,
     LinkSloshingParams,
@@ -134,7 +136,8 @@ def plant_defaults(name: str) -> dict[str, Value]:
 
 def make_plant(name: str, overrides: Mapping[str, object] | None = None) -> Plant:
     """Build a plant from its defaults and overrides (unknown names are an error listing the
-    valid ones; values follow :func:`vib_smoother_ros.params.build`'s rules)."""
+    valid ones; values follow :func:`vib_smoother_ros.params.build`'s rules), with its RK4
+    substep bounded by its fastest loop (:func:`~.base.stable_step_s`)."""
     entry = plant_def(name)
     try:
         plant = entry.make(build(entry.params, dict(overrides or {}), what=name))
@@ -143,4 +146,5 @@ def make_plant(name: str, overrides: Mapping[str, object] | None = None) -> Plan
     except (TypeError, ValueError) as err:
         raise ParamError(f'{name}: {err}') from None
     plant.name = name  # one class may serve several entries (bridge crane, double pendulum)
+    plant.max_step_s = stable_step_s(plant, getattr(plant, 'max_step_s', DEFAULT_STEP_S))
     return plant

@@ -23,6 +23,11 @@ if TYPE_CHECKING:
 DEFAULT_STEP_S = 0.005
 
 
+class DivergenceError(ValueError):
+    """The plant's state became non-finite: its parameters or the motion left the model's range
+    of validity (e.g. a softening tank driven past its barrier)."""
+
+
 @dataclass(frozen=True, slots=True)
 class Trace:
     """A simulated run: times [s], states (n, nx), commands (n, 6) and swing measure (n,)."""
@@ -37,8 +42,11 @@ def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, 
          max_step_s: float | None = None) -> FloatArray:
     """Advance the plant by ``dt`` [s] holding ``command``, in RK4 substeps (:func:`.kernels.advance`).
 
+    Raises :class:`DivergenceError` rather than return a non-finite state.
+
     Substeps are at most ``max_step_s``, else ``plant.max_step_s`` when the plant sets it (stiff
-    flexible links), else ``DEFAULT_STEP_S``.
+    flexible links; :func:`~.registry.make_plant` bounds it by the plant's fastest loop, see
+    :func:`~.base.stable_step_s`), else ``DEFAULT_STEP_S``.
     """
     # numba loads with the first plant step, not with every importer of the driver (smoother_node
     # runs no plant and stays without it: 60 MB less resident, 0.3 s faster start)
@@ -47,8 +55,13 @@ def step(plant: Plant, t: float, x: FloatArray, command: FloatArray, dt: float, 
     h_max = max_step_s or getattr(plant, 'max_step_s', DEFAULT_STEP_S)
     n = max(1, math.ceil(dt / h_max - 1e-9))
     h = dt / n
-    return advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
-                   plant.kernel, h, n)
+    x = advance(t, np.asarray(x, dtype=np.float64), np.asarray(command, dtype=np.float64),
+                plant.kernel, h, n)
+    if not np.isfinite(x).all():
+        raise DivergenceError(f'the {plant.name} model diverged (a non-finite state) between '
+                            f't = {t:.6g} s and {t + dt:.6g} s: its parameters or the motion '
+                            "are beyond the model's validity")
+    return x
 
 
 def step_through(plant: Plant, t: float, x: FloatArray, held: FloatArray, dt: float,

@@ -261,6 +261,10 @@ class HungContainer(_SloshPendulum):
         self.m0 = p.container_mass_kg + p.liquid_mass_kg - self.m_s
         ell = p.cable_length_m
         self.l_h = ell - p.hinge_offset_m
+        if self.l_h < 0.0:  # the hinge above the suspension point: S < 0, an unstable hang
+            raise ValueError(f'hinge_offset_m ({p.hinge_offset_m:g} m) may not exceed '
+                             f'cable_length_m ({ell:g} m): the slosh hinge would sit above the '
+                             'suspension point')
         self.m1 = self.m0 * ell**2 + p.container_inertia_kg_m2 + self.m_s * self.l_h**2
         self.c = self.m_s * self.l_h * self.l_s
         self.s = self.m0 * ell + self.m_s * self.l_h
