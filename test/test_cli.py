@@ -482,9 +482,14 @@ def test_every_shipped_config_loads_into_simulate(tmp_path, config):
 @pytest.mark.parametrize(('extra', 'word'), [
     (('gantry',), 'valid: bridge_crane'), (('bridge_crane', '--set', 'cable=3'), 'valid:'),
     (('bridge_crane', '--set', 'cable_length_m=-3'), 'outside'),
-    (('bridge_crane', '--set', 'planar=maybe'), 'true or false')])
+    (('bridge_crane', '--set', 'planar=maybe'), 'true or false'),
+    (('tower_crane', '--set', 'planar=true'), 'slewing jib'),
+    (('pendulum_sloshing', '--set', 'hinge_offset_m=10', '--set', 'cable_length_m=0.1'),
+     'may not exceed cable_length_m')])
 def test_simulate_bad_names_list_the_valid_ones(tmp_path, extra, word):
-    """Unknown plant or parameter names: one line listing the valid ones, exit 2."""
+    """Unknown plant or parameter names: one line listing the valid ones, exit 2; so are values
+    the model has no meaning for (review: a planar slewing crane, a slosh hinge above the
+    suspension point, which hung unstable)."""
     src = tmp_path / 'cmd.csv'
     write_log(src, [(0.0, 0.0, 0.0, 5.0), (0.1, 0.0, 0.0, 5.0)])
     one_line_error(run('simulate', *extra, '--input', src, '--output', tmp_path / 'o.csv',

@@ -213,6 +213,8 @@ class TowerCrane(_Suspended):
     _tower = True
 
     def __init__(self, params: TowerCraneParams) -> None:
+        if params.planar:  # the slew carries the suspension point round a circle
+            raise ValueError('planar is for bridge cranes: a slewing jib moves the load in 3-D')
         super().__init__(params)
         self.radius_m = params.radius_m
 
