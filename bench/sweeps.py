@@ -32,7 +32,7 @@ def throughput(quick: bool) -> dict[str, Any]:
 def _throughput(bags: list[Path], quick: bool) -> dict[str, Any]:
     grid = [('shaper', ['zv', 'two-piece'])] if quick else [
         ('shaper', ['zv', 'ei', 'two-piece']), ('damping_ratio', [0.0, 0.05])]
-    todo = jobs(bags, grid, str(ROOT / 'config' / 'bridge_crane.yaml'), 'bridge_crane')
+    todo = jobs(bags, grid, (str(ROOT / 'config' / 'bridge_crane.yaml'),), 'bridge_crane')
     executors = {'inline (1 worker)': lambda done: run_local(todo, 1, done),
                  'process pool, 2 workers': lambda done: run_local(todo, 2, done),
                  'Dask LocalCluster, 2 workers': lambda done: run_dask(todo, 'local', 2, done)}

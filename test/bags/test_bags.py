@@ -543,3 +543,111 @@ def test_replay_ends_on_the_tick_the_metadata_gives(tmp_path, shift):
     start, end, _ = bag_span(bag)
     summary = replay(bag, params, tmp_path / 'out')
     assert summary.ticks == (offline_end_ns(end, config) - start) // period + 1
+
+
+def test_later_params_files_win(tmp_path):
+    """Review finding: a second ``--params`` replaced the first without a word (an ``identify``
+    tuning given after its config dropped the config).  The files are read in order, later ones
+    winning, as the nodes read several ``--params-file``: the replay equals one of the merged
+    file, and differs from either alone."""
+    config = ROOT / 'config' / 'bridge_crane.yaml'
+    tuning = tmp_path / 'tuned.yaml'
+    tuning.write_text('smoother:\n  ros__parameters:\n    shaper: "zv"\n')
+    merged = yaml.safe_load(config.read_text())
+    merged['smoother']['ros__parameters']['shaper'] = 'zv'
+    (tmp_path / 'merged.yaml').write_text(yaml.safe_dump(merged))
+    bag = ROOT / 'bags' / 'full_speed'
+
+    def commands(*params):
+        out = tmp_path / f'out{len(list(tmp_path.iterdir()))}'
+        args = [a for p in params for a in ('--params', p)]
+        proc = cli('replay', bag, *args, '--output', out, '--quiet')
+        assert proc.returncode == 0, proc.stderr
+        return [m.data for m in iter_messages(out, ['/cmd_vel_smoothed'])]
+
+    both = commands(config, tuning)
+    assert both == commands(tmp_path / 'merged.yaml')
+    assert both != commands(config)
+    proc = cli('replay', bag, '--params', tuning, '--output', tmp_path / 'alone', '--quiet')
+    assert proc.returncode == 0, proc.stderr  # the tuning alone runs on the defaults
+    assert both != [m.data for m in iter_messages(tmp_path / 'alone', ['/cmd_vel_smoothed'])]
+
+
+def _rewritten(src, dst, keep):
+    """``src`` rewritten to ``dst`` with each message ``m`` written ``keep(m)`` times (0-2)."""
+    with open_writer(dst) as w:
+        for m in read_messages(src):
+            for _ in range(keep(m)):
+                w.write(m.topic, m.msgtype, m.stamp_ns, m.data)
+    return dst
+
+
+FIGURES = ('start_s', 'operator_end_s', 'rest_s', 'residual_swing_rad', 'peak_swing_rad',
+           'settle_s', 'delay_s', 'distance_m', 'stop_distance_m')
+
+
+def assert_same_moves(expected, moves, rel=0.0):
+    """The per-move FIGURES agree (to ``rel``; NaN, a move that did not settle, equals NaN)."""
+    assert len(moves) == len(expected)
+    for a, b in zip(expected, moves, strict=True):
+        for key in FIGURES:
+            assert b[key] == pytest.approx(a[key], rel=rel, abs=rel * 1e-3, nan_ok=True), key
+
+
+@pytest.fixture(scope='module')
+def teleop(tmp_path_factory):
+    """The random teleoperation fixture replayed through the crane, and its report's moves."""
+    out = tmp_path_factory.mktemp('teleop') / 'replayed'
+    replay(ROOT / 'bags' / 'random_teleop', ROOT / 'config' / 'bridge_crane.yaml', out,
+           plant_model='bridge_crane')
+    return out, report(out).summary['runs']['/']['moves']
+
+
+def test_report_holds_each_command_until_the_next(teleop, tmp_path):
+    """Review findings: commands logged only when they change gave the whole travel as coast and
+    3.28 s of delay (the release was the last non-zero sample, seconds before the command went to
+    zero); a stamp written twice gave NaN peak acceleration.  A command holds until the next
+    message: the release is the first zero, and the figures are the fixed-rate recording's."""
+    bag, full = teleop
+    last = {}
+
+    def changed(m):
+        if m.topic not in ('/cmd_vel', '/cmd_vel_smoothed'):
+            return 1
+        new = last.get(m.topic) != m.data
+        last[m.topic] = m.data
+        return int(new)
+
+    sparse = report(_rewritten(bag, tmp_path / 'sparse', changed)).summary['runs']['/']['moves']
+    assert len(full) == 3
+    assert_same_moves(full, sparse, rel=1e-9)
+    twice = report(_rewritten(bag, tmp_path / 'twice', lambda m: 1 + (m.topic in (
+        '/cmd_vel', '/cmd_vel_smoothed')))).summary['runs']['/']['moves']
+    assert [m['peak_acceleration'] for m in twice] == [m['peak_acceleration'] for m in full]
+    assert_same_moves(full, twice)
+    ops = [m for m in read_messages(bag, ['/cmd_vel'])]
+    t0 = read_messages(bag)[0].stamp_ns
+    after = [(m.stamp_ns - t0) / 1e9 for m in ops if not any(codec.read_twist(m.data))
+             and (m.stamp_ns - t0) / 1e9 > full[0]['start_s']]
+    assert full[0]['operator_end_s'] == pytest.approx(after[0], abs=1e-9)  # the first zero
+
+
+def test_a_move_running_when_the_bag_ends_is_not_reported(teleop, tmp_path):
+    """Review finding: a bag cut 1.5 s into a move reported it as finished (delay 0, the swing
+    while moving as its residual).  It is left out and named; the moves before keep their
+    figures."""
+    bag, full = teleop
+    start = read_messages(bag)[0].stamp_ns
+    cut_ns = start + round((full[2]['start_s'] + 1.5) * 1e9)
+    cut = _rewritten(bag, tmp_path / 'cut', lambda m: int(m.stamp_ns < cut_ns))
+    summary = report(cut).summary
+    moves = summary['runs']['/']['moves']
+    assert summary['running_at_end_s'] == pytest.approx(full[2]['start_s'])
+    assert_same_moves(full[:2], moves)
+    proc = cli('report', cut)
+    assert 'still running when the bag ended' in proc.stdout
+    first_ns = start + round((full[0]['start_s'] + 1.5) * 1e9)
+    only = _rewritten(bag, tmp_path / 'only', lambda m: int(m.stamp_ns < first_ns))
+    proc = cli('report', only)
+    assert proc.returncode == 2
+    assert 'still running when the bag ended' in proc.stderr

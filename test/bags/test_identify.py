@@ -164,3 +164,82 @@ def test_unsuitable_bags_are_one_line_errors(tmp_path):
         identify([short], length_topic='/nosuch')
     with pytest.raises(IdentifyError, match='a cable length is std_msgs/msg/Float64'):
         identify([short], length_topic='/cmd_vel_smoothed')
+
+
+@pytest.fixture(scope='module')
+def crane_bag(tmp_path_factory):
+    """The bridge crane's commissioning recording (four moves at 6 m and 9 m) and its rating."""
+    params, lengths, axis, speed, noise, rate = CASES['bridge_crane']
+    bag = commissioning_bag(tmp_path_factory.mktemp('crane') / 'bag', 'bridge_crane', params,
+                            lengths=lengths, axis=axis, speed=speed, swing_noise=noise,
+                            rate_hz=rate)
+    return bag, identify([bag]).rating
+
+
+def _copy(src, dst, keep):
+    """``src`` rewritten to ``dst``, each message ``m`` written ``keep(m)`` times (0-2)."""
+    from vib_smoother_ros.bags.io import iter_messages
+
+    return _bag(dst, [(m.topic, m.msgtype, m.stamp_ns, m.data) for m in iter_messages(src)
+                      for _ in range(keep(m))])
+
+
+COMMANDS = ('/cmd_vel', '/cmd_vel_smoothed')
+
+
+def test_the_rating_holds_each_command_until_the_next(crane_bag, tmp_path):
+    """Review findings: a stamp written twice made the grid step 0 (a traceback); commands
+    logged only when they change cut the rating grid at the last change (0.0081 measured against
+    0.0963); one latched command made the step NaN (a traceback).  Commands hold until the next
+    sample: the rating is the fixed-rate recording's, and one command gives no rating."""
+    bag, rating = crane_bag
+    assert len(rating) == 4
+    twice = identify([_copy(bag, tmp_path / 'twice', lambda m: 1 + (m.topic in COMMANDS))])
+    last = {}
+
+    def changed(m):
+        new = m.topic not in COMMANDS or last.get(m.topic) != m.data
+        last[m.topic] = m.data
+        return int(new)
+
+    sparse = identify([_copy(bag, tmp_path / 'sparse', changed)])
+    for other in (twice.rating, sparse.rating):
+        assert len(other) == 4
+        for a, b in zip(rating, other, strict=True):
+            assert b['move_start_s'] == a['move_start_s']
+            assert b['measured_residual_rad'] == pytest.approx(a['measured_residual_rad'],
+                                                               rel=1e-6)
+    seen = set()
+
+    def once_in_free_swing(m):  # between the first two moves, one (zero) command latched
+        t = (m.stamp_ns - T0) / 1e9
+        new = m.topic not in COMMANDS or m.topic not in seen
+        seen.update([m.topic] if 4.0 < t < 32.0 else [])
+        return int(new and 4.0 < t < 32.0)
+
+    once = identify([_copy(bag, tmp_path / 'once', once_in_free_swing)])
+    assert once.rating == []
+    assert once.frequency_hz == pytest.approx(pendulum_hz(length_m=6.6), rel=0.01)
+
+
+def test_a_move_running_at_the_end_ends_the_window_of_the_one_before(crane_bag, tmp_path):
+    """Review finding: a bag cut 1.5 s into its second move lost that move and rated the first
+    over the second's motion (0.0342 measured against 0.0709).  The running move is not rated
+    and ends the first one's window."""
+    bag, rating = crane_bag
+    second = T0 + round((rating[1]['move_start_s'] + 1.5) * 1e9)
+    cut = identify([_copy(bag, tmp_path / 'cut', lambda m: int(m.stamp_ns < second))]).rating
+    assert len(cut) == 1
+    assert cut[0]['measured_residual_rad'] == pytest.approx(rating[0]['measured_residual_rad'],
+                                                            rel=1e-6)
+
+
+def test_a_command_topic_of_another_type_is_refused(crane_bag):
+    """Review finding: ``--command-topic /joint_states`` read JointState bytes as a Twist and
+    rated the tuning on them; it is one line, as a wrong length topic is."""
+    bag, _ = crane_bag
+    with pytest.raises(IdentifyError, match='a command is geometry_msgs/msg/Twist'):
+        identify([bag], command_topic='/joint_states')
+    p = cli('identify', bag, '--command-topic', '/joint_states')
+    assert p.returncode == 2
+    assert p.stderr.count('\n') == 1, p.stderr

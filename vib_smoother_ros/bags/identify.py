@@ -189,6 +189,10 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
         command_topic = next((t for t in ('/cmd_vel_smoothed', '/cmd_vel') if t in topics), None)
     if command_topic is not None and command_topic not in topics:
         raise IdentifyError(f'{bag}: no command topic {command_topic}')
+    for topic in (command_topic, '/cmd_vel'):
+        if topic in topics and topics[topic] not in (codec.TWIST, codec.TWIST_STAMPED):
+            raise IdentifyError(f'{bag}: {topic} is {topics[topic]}; a command is '
+                                f'{codec.TWIST} or {codec.TWIST_STAMPED}')
     sig = _Signals(angle='rate' if swing_type == codec.IMU else 'angle')
 
     def imu_rate(data: bytes) -> float:
@@ -482,7 +486,14 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
     tc = np.asarray(sig.t_command)
     vc = np.asarray(sig.command)[:, axis]
     ts, sw = np.asarray(sig.t_swing), np.asarray(sig.swing)
-    grid = np.arange(tc[0], min(tc[-1], ts[-1]), float(np.median(np.diff(tc))))
+    steps = np.diff(tc)
+    steps = steps[steps > 0.0]  # a stamp written twice is one sample (the later holds)
+    if steps.size == 0 or tc[0] >= ts[-1]:
+        return []  # one command sample: nothing to drive the model with
+    # the command holds until the next sample (a drive plays it so), up to the swing's end; the
+    # grid steps at the finer of the two recordings (a command logged only when it changes)
+    step = min(float(np.median(steps)), float(np.median(np.diff(ts))))
+    grid = np.arange(tc[0], ts[-1], step)
     v = vc[np.searchsorted(tc, grid, side='right') - 1]  # the held command on a uniform grid
     pumping = None
     if sig.length:
@@ -510,9 +521,10 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
     to = np.asarray(sig.t_operator)
     op = np.asarray(sig.operator)[:, axis]
     rows = []
-    moves = _moves(to, op)
+    moves, running = _moves(to, op)
+    starts = [s for s, _ in moves] + ([] if running is None else [running])
     for start, end in moves:
-        nxt = next((s for s, _ in moves if s > end), math.inf)
+        nxt = next((s for s in starts if s > end), math.inf)
         sel = (grid >= start) & (grid < nxt)
         if sel.sum() < 3:
             continue
@@ -526,7 +538,10 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
     return rows
 
 
-def _moves(t: FloatArray, op: FloatArray) -> list[tuple[float, float]]:
+def _moves(t: FloatArray, op: FloatArray) -> tuple[list[tuple[float, float]], float | None]:
+    """The operator's moves (start, release) [s], each released at its first zero sample, and
+    the start of a move still running at the end (None): it has no residual to rate, but it
+    ends the window of the move before."""
     active = np.abs(op) > 1e-9
     edges = np.flatnonzero(np.diff(active.astype(int)))
     out: list[tuple[float, float]] = []
@@ -537,4 +552,4 @@ def _moves(t: FloatArray, op: FloatArray) -> list[tuple[float, float]]:
         elif start is not None:
             out.append((start, float(t[i + 1])))
             start = None
-    return out
+    return out, start

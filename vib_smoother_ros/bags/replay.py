@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from os import PathLike
 from typing import TYPE_CHECKING
 
 from vib_smoother_ros import codec, messages
@@ -25,7 +26,7 @@ from vib_smoother_ros.plants.settings import plant_from_files
 from vib_smoother_ros.types import MAX_GAP_S, NS_PER_S
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator
+    from collections.abc import Callable, Iterator, Sequence
     from pathlib import Path
 
     from vib_smoother_ros.bags.io import BagWriter, RawMessage
@@ -74,11 +75,12 @@ def _first_length(bag: str | Path, lo: float, hi: float) -> float | None:
 
 
 
-def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
+def replay(in_bag: str | Path, params: str | Path | Sequence[str | Path], out_bag: str | Path, *,
            plant_model: str | None = None, overwrite: bool = False,
            max_gap_s: float = MAX_GAP_S, progress: Callable[[float], None] | None = None,
            overrides: dict[str, object] | None = None) -> ReplaySummary:
-    """Replay ``in_bag`` through the smoother (and plant) configured by ``params_file``.
+    """Replay ``in_bag`` through the smoother (and plant) configured by ``params`` (a params
+    file, or several read in order, later ones winning).
 
     ``overrides`` replace smoother parameters (the sweep's grid values).
 
@@ -91,7 +93,8 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
         For unusable parameters.
     """
     topics = bag_topics(in_bag)
-    config, settings, warnings = smoother_from_files([params_file], overrides=overrides)
+    files = [params] if isinstance(params, str | PathLike) else list(params)
+    config, settings, warnings = smoother_from_files(files, overrides=overrides)
     want = messages.command_type(settings.use_stamped)
     if '/cmd_vel' not in topics:
         raise BagError(f'{in_bag}: no /cmd_vel messages to replay')
@@ -100,7 +103,7 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
                        f'{want} (use_stamped: {str(settings.use_stamped).lower()})')
     plant: Plant | None = None
     if plant_model is not None:
-        _, plant_values, more = plant_from_files([params_file], model=plant_model)
+        _, plant_values, more = plant_from_files(files, model=plant_model)
         warnings = [*warnings, *more]
         first = _first_length(in_bag, config.min_length_m, config.max_length_m) if (
             '/cable_length' in topics) else None
@@ -116,7 +119,7 @@ def replay(in_bag: str | Path, params_file: str | Path, out_bag: str | Path, *,
     stamped = settings.use_stamped
     counts = {'inputs': 0}
 
-    with open_writer(out_bag, overwrite=overwrite, inputs=[in_bag, params_file]) as w:
+    with open_writer(out_bag, overwrite=overwrite, inputs=[in_bag, *files]) as w:
         w.set_metadata('vib_smoother.replay_of', str(in_bag))
 
         def on_input(stamp: int, kind: str, payload: object) -> None:

@@ -5,7 +5,11 @@ A *run* is a topic prefix P with both ``P/cmd_vel_smoothed`` (what reached the d
 demo.  A run under ``/raw`` is the unshaped reference; the others get their reduction against it.
 
 A *move* is a span where the operator's ``/cmd_vel`` is non-zero, merged across pauses shorter
-than ``MERGE_GAP_S``.  Per move and run (definitions in README, "Reports"):
+than ``MERGE_GAP_S``.  A command holds until the next message (a zero-order hold, as a drive
+plays it): the operator *releases* at the first zero message after the last non-zero one, so a
+recording that logs a command only when it changes gives the same figures as one at a fixed rate.
+A move still running when the bag ends has no residual to measure: it is not reported, and
+``running_at_end_s`` gives its start.  Per move and run (definitions in README, "Reports"):
 
 the figures of :func:`~vib_smoother_ros.plants.metrics.move_metrics` (delay, coast and travel
 distances, residual and peak swing, settling time, peak acceleration and jerk), each move's
@@ -127,7 +131,8 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
         by_topic[p + '/cmd_vel_smoothed'] = (r, topics[p + '/cmd_vel_smoothed'])
         by_topic[p + '/joint_states'] = (r, codec.JOINT_STATE)
     op_type = topics['/cmd_vel']
-    state = {'start': math.nan, 'last_active': math.nan, 'n': 0}
+    # the move under way: its start, the operator's release (NaN while the command is non-zero)
+    state = {'start': math.nan, 'release': math.nan, 'n': 0, 'running': math.nan}
     seen = 0
 
     def vector(data: bytes, msgtype: str) -> tuple[float, ...]:
@@ -137,8 +142,11 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
     def close(until: float) -> None:
         if math.isnan(state['start']):
             return
+        if math.isnan(state['release']):  # the bag ended with the command non-zero
+            state['running'] = state['start']
+            return
         for r in runs.values():
-            m = _move_metrics(r, state['start'], state['last_active'], until)
+            m = _move_metrics(r, state['start'], state['release'], until)
             if m:
                 r.moves.append(m)
             r.cmd_t.clear()
@@ -156,10 +164,12 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
             if m.topic == '/cmd_vel':
                 vec = vector(m.data, op_type)
                 if any(abs(v) > _EPS for v in vec):
-                    if math.isnan(state['start']) or t - state['last_active'] >= MERGE_GAP_S:
+                    if math.isnan(state['start']) or t - state['release'] >= MERGE_GAP_S:
                         close(t)
                         state['start'] = t
-                    state['last_active'] = t
+                    state['release'] = math.nan
+                elif not math.isnan(state['start']) and math.isnan(state['release']):
+                    state['release'] = t
                 for i, v in enumerate(vec):
                     if v != 0.0 or i in operator:
                         operator.setdefault(i, _Series(0.0, width)).add(t, v)
@@ -194,10 +204,15 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
     except codec.DecodeError as err:
         raise BagError(f'{path}: a message does not decode ({err})') from None
     close(span + 1.0)
+    running = None if math.isnan(state['running']) else state['running']
+    if state['n'] == 0 and running is not None:
+        raise BagError(f'{path}: the only move (from {running:.2f} s) was still running when the '
+                       'bag ended: no move to report')
     if state['n'] == 0:
         raise BagError(f'{path}: the operator command is zero throughout: no move to report')
     ref = runs.get(REFERENCE)
-    out: dict[str, Any] = {'bag': str(path), 'moves': int(state['n']), 'runs': {},
+    out: dict[str, Any] = {'bag': str(path), 'moves': int(state['n']),
+                           'running_at_end_s': running, 'runs': {},
                            'units': {'swing': 'rad (m for a link or a tank)', 'time': 's',
                                      'distance': 'm or rad', 'acceleration': 'unit/s^2'}}
     for r in runs.values():
@@ -233,6 +248,9 @@ def format_report(rep: Report) -> str:
                          f'{m["distance_m"]:6.2f}  {m["peak_acceleration"]:8.3f}  {red}')
     lines.append('  (coast: travel after the operator released [m or rad]; travel: of the move; '
                  'settle "-": not settled within the window)')
+    if s['running_at_end_s'] is not None:
+        lines.append(f'  (a move from {s["running_at_end_s"]:.2f} s was still running when the bag '
+                     'ended: not reported)')
     return '\n'.join(lines)
 
 

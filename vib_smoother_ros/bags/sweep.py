@@ -57,7 +57,7 @@ class Job:
     index: int
     bag: str
     combo: tuple[tuple[str, Value], ...]
-    params_file: str
+    params_files: tuple[str, ...]
     plant: str | None
 
 
@@ -82,13 +82,13 @@ def bags_under(paths: Iterable[str | Path]) -> list[Path]:
     return out
 
 
-def jobs(bags: Sequence[Path], grid: Sequence[tuple[str, Sequence[Value]]], params_file: str,
-         plant: str | None) -> list[Job]:
+def jobs(bags: Sequence[Path], grid: Sequence[tuple[str, Sequence[Value]]],
+         params_files: tuple[str, ...], plant: str | None) -> list[Job]:
     """Every bag under every combination, bags outermost, the grid in the order given."""
     names = [n for n, _ in grid]
     combos = [tuple(zip(names, values, strict=True))
               for values in itertools.product(*(v for _, v in grid))]
-    return [Job(i, str(b), c, params_file, plant)
+    return [Job(i, str(b), c, params_files, plant)
             for i, (b, c) in enumerate(itertools.product(bags, combos))]
 
 
@@ -98,7 +98,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     with tempfile.TemporaryDirectory(prefix='vib-sweep-') as tmp:
         out = Path(tmp) / 'run'
         try:
-            replay(job.bag, job.params_file, out, plant_model=job.plant,
+            replay(job.bag, job.params_files, out, plant_model=job.plant,
                    overrides=dict(job.combo))
             moves = report(out).summary['runs']['/']['moves']
         except RUN_ERRORS as err:  # (the scratch bag is named as what it is: the replayed bag)

@@ -10,6 +10,7 @@ from vib_smoother_ros.cli.common import (
     CliError,
     add_max_gap_argument,
     add_output_arguments,
+    add_params_argument,
     json_text,
     max_gap_s,
     plot_file,
@@ -27,8 +28,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommands."""
     p = sub.add_parser('replay', help='replay a bag offline through the smoother (and a plant)')
     p.add_argument('bag', help='input bag (rosbag2 directory, MCAP)')
-    p.add_argument('--params', required=True, metavar='config/X.yaml',
-                   help='ROS params file with smoother (and plant) sections')
+    add_params_argument(p, 'ROS params file with smoother (and plant) sections', required=True)
     p.add_argument('--plant', choices=PLANT_NAMES, metavar='MODEL',
                    help='simulate this plant behind the smoother: ' + ', '.join(PLANT_NAMES))
     p.add_argument('--output', required=True, metavar='OUT_BAG', help='bag to write')

@@ -79,6 +79,15 @@ def positive_rate(rate: float) -> float:
     return rate
 
 
+def add_params_argument(p: argparse.ArgumentParser, what: str, *, required: bool = False
+                        ) -> None:
+    """``--params FILE`` (repeatable): params files read in order, later ones winning, as the
+    nodes read several ``--params-file`` (a config, then an ``identify --output`` tuning)."""
+    p.add_argument('--params', action='append', required=required, default=[],
+                   metavar='config/X.yaml',
+                   help=f'{what} (repeat for more files; later files win)')
+
+
 def add_max_gap_argument(p: argparse.ArgumentParser, between: str) -> None:
     """``--max-gap S``: the longest gap ``between`` inputs (default :data:`MAX_GAP_S`)."""
     p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',

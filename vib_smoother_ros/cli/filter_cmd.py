@@ -13,6 +13,7 @@ from vib_smoother_ros.cli.common import (
     add_design_arguments,
     add_max_gap_argument,
     add_output_arguments,
+    add_params_argument,
     design_frequency_hz,
     max_gap_s,
     positive_rate,
@@ -33,9 +34,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser('filter', help='smooth a CSV command log (t, linear.x, ..., cable_length)')
     add_design_arguments(p, required=False)
-    p.add_argument('--params', metavar='config/X.yaml',
-                   help="the smoother section of a params file: the node's shaper, tuning and "
-                   'limits (the options above then override it)')
+    add_params_argument(p, "the smoother section of a params file: the node's shaper, tuning "
+                        'and limits (the options above then override it)')
     p.add_argument('--rate', type=float, metavar='HZ',
                    help='tick rate of the output [Hz] (default: the params, else 100)')
     p.add_argument('--max-velocity', type=float, metavar='V',
@@ -54,7 +54,7 @@ def config_from_args(args: argparse.Namespace, columns: tuple[str, ...]) -> Smoo
     """The smoother for a log: the params file's, with the command line's options on top."""
     changes: dict[str, object] = {}
     if args.params:
-        config, _, warnings = smoother_from_files([args.params])
+        config, _, warnings = smoother_from_files(args.params)
         for w in warnings:
             print(f'vib-smoother: warning: {w}', file=sys.stderr)
     else:
@@ -99,7 +99,7 @@ def run_filter(args: argparse.Namespace) -> None:
     t0 = info.t_first
     end = offline_end_ns(round((info.t_last - t0) * NS_PER_S), config)
     cols = [AXES.index(c) for c in info.columns]
-    inputs = [p for p in (args.input, args.params) if p]
+    inputs = [args.input, *args.params]
     with staged(args.output, overwrite=args.overwrite, inputs=inputs) as tmp, \
             tmp.open('w', newline='') as fh, progress_bar(args, 'filter') as bar:
         out = csv.writer(fh)

@@ -18,6 +18,7 @@ from vib_smoother_ros.cli.common import (
     add_design_arguments,
     add_max_gap_argument,
     add_output_arguments,
+    add_params_argument,
     design_frequency_hz,
     distinct_outputs,
     max_gap_s,
@@ -79,8 +80,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def _plant_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('plant', help='one of: ' + ' '.join(PLANT_NAMES))
-    p.add_argument('--params', metavar='FILE.yaml',
-                   help="a params file: its plant section's parameters")
+    add_params_argument(p, "a params file: its plant section's parameters")
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override one plant parameter (repeatable)')
 
@@ -89,7 +89,7 @@ def plant_from_args(args: argparse.Namespace) -> Plant:
     """Build the plant from --params and --set."""
     values: dict[str, object] = {}
     if args.params:
-        _, values, warnings = plant_from_files([args.params], model=args.plant)
+        _, values, warnings = plant_from_files(args.params, model=args.plant)
         for w in warnings:
             print(f'vib-smoother: warning: {w}', file=sys.stderr)
     for item in args.set:
@@ -125,7 +125,7 @@ def run_simulate(args: argparse.Namespace) -> None:
     """Simulate (and the compared log), then write the state CSV and the plot through staging
     names: a bad compared log or plot name leaves nothing written."""
     distinct_outputs(output=args.output, plot=args.plot)
-    inputs = [p for p in (args.input, args.params, args.compare) if p]
+    inputs = [p for p in (args.input, *args.params, args.compare) if p]
     plot_file(args.plot, overwrite=args.overwrite, inputs=inputs)
     gap = max_gap_s(args)
     plant = plant_from_args(args)

@@ -21,7 +21,12 @@ from vib_smoother_ros.bags.sweep import (
     ordered,
     plot_pareto,
 )
-from vib_smoother_ros.cli.common import CliError, add_output_arguments, progress_bar
+from vib_smoother_ros.cli.common import (
+    CliError,
+    add_output_arguments,
+    add_params_argument,
+    progress_bar,
+)
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.engine.settings import smoother_from_files
 from vib_smoother_ros.params_file import ParamsFileError
@@ -39,8 +44,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser('sweep', help='replay bags under every combination of a parameter grid')
     p.add_argument('bags', nargs='+', metavar='BAG_OR_DIR',
                    help='bags, or folders whose bags are all taken')
-    p.add_argument('--params', required=True, metavar='config/X.yaml',
-                   help='ROS params file with the smoother (and plant) sections')
+    add_params_argument(p, 'ROS params file with the smoother (and plant) sections',
+                        required=True)
     p.add_argument('--plant', choices=PLANT_NAMES, metavar='MODEL',
                    help='simulate this plant behind the smoother: ' + ', '.join(PLANT_NAMES))
     p.add_argument('--grid', action='append', required=True, metavar='NAME=V1,V2,...',
@@ -105,17 +110,17 @@ def run_sweep(args: argparse.Namespace) -> None:
     grid = parse_grid(args.grid)
     names = [n for n, _ in grid]
     bags = bags_under(args.bags)
-    todo = jobs(bags, grid, str(args.params), args.plant)
-    smoother_from_files([args.params])  # the file's own errors name the file
+    todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant)
+    smoother_from_files(args.params)  # the files' own errors name the file
     for combo in {j.combo for j in todo}:  # bad names or values fail here, not in a worker
         try:
-            smoother_from_files([args.params], overrides=dict(combo))
+            smoother_from_files(args.params, overrides=dict(combo))
         except (ParamsFileError, ConfigError) as err:
             values = ' '.join(f'{k}={v}' for k, v in combo)
             raise CliError(f'--grid {values}: {str(err).removeprefix("-p: ")}') from None
     results: dict[int, list[dict[str, Any]]] = {}
     interrupted = False
-    with staged(args.output, overwrite=args.overwrite, inputs=[*bags, args.params],
+    with staged(args.output, overwrite=args.overwrite, inputs=[*bags, *args.params],
                 kind=is_sweep_dir) as out, \
             progress_bar(args, f'sweep ({len(todo)} runs)') as bar:
 
@@ -139,7 +144,7 @@ def run_sweep(args: argparse.Namespace) -> None:
         except KeyboardInterrupt:
             interrupted = True
         rows = ordered(results)
-        meta = {'grid': dict(grid), 'params': str(args.params), 'plant': args.plant,
+        meta = {'grid': dict(grid), 'params': list(map(str, args.params)), 'plant': args.plant,
                 'bags': [str(b) for b in bags], 'runs': len(todo), 'finished': len(results),
                 'complete': not interrupted}
         _write(out, rows, names, meta, args.plot)

@@ -52,11 +52,14 @@ def move_metrics(t: FloatArray, command: FloatArray, t_swing: FloatArray, swing:
                  start_s: float | None = None, operator_end_s: float | None = None,
                  until_s: float = math.inf) -> MoveMetrics | None:
     """Figures of a move from the drive command (n,) or (n, k) at times ``t`` and the swing
-    measure at ``t_swing``; ``operator_end_s`` defaults to the command's own last motion.
-    Returns None with fewer than three samples of either."""
+    measure at ``t_swing``; ``operator_end_s`` defaults to the command's own last motion.  Of
+    command samples with one stamp, the last counts.  Returns None with fewer than three samples
+    of either."""
     t = np.asarray(t, dtype=np.float64)
     cmd = np.asarray(command, dtype=np.float64)
     cmd = cmd.reshape(len(t), -1)
+    last_of_stamp = np.append(np.diff(t) > 0.0, True)  # a repeated stamp: the latest holds
+    t, cmd = t[last_of_stamp], cmd[last_of_stamp]
     ts = np.asarray(t_swing, dtype=np.float64)
     sw = np.abs(np.asarray(swing, dtype=np.float64))
     if t.size < 3 or ts.size < 3:
