@@ -32,8 +32,8 @@ setup(
     entry_points={
         'console_scripts': [
             'vib-smoother = vib_smoother_ros.cli:run',
-            'smoother_node = vib_smoother_ros.nodes.smoother_node:main',
-            'plant_node = vib_smoother_ros.nodes.plant_node:main',
+            'smoother_node = vib_smoother_ros.nodes:smoother',
+            'plant_node = vib_smoother_ros.nodes:plant',
         ],
     },
 )

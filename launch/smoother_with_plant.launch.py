@@ -17,16 +17,19 @@ def generate_launch_description():
                                                      "' + '.yaml'"])])
     common = {'namespace': LaunchConfiguration('namespace'),
               'arguments': ['--ros-args', '--log-level', LaunchConfiguration('log_level')]}
+    # with use_sim_time the plant is the clock: it steps on wall time and publishes /clock
     sim_time = {'use_sim_time': LaunchConfiguration('use_sim_time')}
+    clock_source = {'publish_clock': LaunchConfiguration('use_sim_time')}
     return LaunchDescription([
         DeclareLaunchArgument('config', default_value='bridge_crane',
                               description='config/<name>.yaml to load into both nodes'),
         DeclareLaunchArgument('namespace', default_value='', description='nodes namespace'),
         DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='tick on /clock (a structural choice: set at start)'),
+                              description='the smoother ticks on the /clock the plant publishes '
+                              '(a structural choice: set at start)'),
         DeclareLaunchArgument('log_level', default_value='info', description='ROS log level'),
         Node(package='vib_smoother_ros', executable='plant_node', name='plant',
-             parameters=[params, sim_time], **common),
+             parameters=[params, clock_source], **common),
         Node(package='vib_smoother_ros', executable='smoother_node', name='smoother',
              parameters=[params, sim_time], **common),
     ])

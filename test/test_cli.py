@@ -397,6 +397,27 @@ def test_ctrl_c_while_the_console_script_starts_is_one_line():
     assert_interrupted(code, 'vib-smoother: interrupted\n')
 
 
+@pytest.mark.parametrize(('entry', 'module', 'script'), [
+    ('smoother', 'smoother_node', 'smoother_node'), ('plant', 'plant_node', 'plant_node')])
+def test_ctrl_c_while_a_node_starts_is_one_line(entry, module, script):
+    """Review finding: a Ctrl-C in a node's first second (its imports) printed a traceback.  The
+    console script is the guarded entry (checked in the installed metadata)."""
+    from importlib.metadata import entry_points
+
+    scripts = {e.name: e.value for e in entry_points(group='console_scripts')}
+    assert scripts[script] == f'vib_smoother_ros.nodes:{entry}'
+    code = ('import importlib, sys\n'
+            'real = importlib.import_module\n'
+            'def slow(name, *a, **k):\n'
+            f'    if name == "vib_smoother_ros.nodes.{module}":\n'
+            '        raise KeyboardInterrupt\n'
+            '    return real(name, *a, **k)\n'
+            'importlib.import_module = slow\n'
+            f'from vib_smoother_ros.nodes import {entry}\n'
+            f'sys.exit({entry}())\n')
+    assert_interrupted(code, f'{script}: interrupted\n')
+
+
 def test_sweep_workers_ignore_the_terminals_ctrl_c():
     """Processes a sweep starts ignore SIGINT from the start (a Ctrl-C reaches the whole
     process group; workers still importing printed tracebacks): the sweep handles it."""

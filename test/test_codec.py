@@ -165,3 +165,22 @@ def test_damaged_bytes_raise_decode_errors(data):
                    codec.read_diagnostic_array, codec.read_imu_angular_velocity):
         with pytest.raises(codec.DecodeError):
             reader(data)
+
+
+def test_a_malformed_move_is_refused_whole():
+    """Review findings: names ['linear.x', 'linear.y'] with one position moved linear.x and
+    dropped linear.y without a word; an unknown joint became a refused move logged as linear.x.
+    Both are refused whole, naming what is wrong; a good one gives one move per joint."""
+    from vib_smoother_ros.messages import move_events
+
+    def moves(names, positions, feedback=None):
+        data = codec.joint_state(0, names, positions)
+        return list(move_events(5, data, absolute=False, feedback=feedback or {}))
+
+    assert moves(['linear.x', 'angular.z'], [1.0, -0.5]) == [
+        (5, 'move', (0, 1.0, False)), (5, 'move', (5, -0.5, False))]
+    assert moves(['trolley'], [2.0], {0: 'trolley'}) == [(5, 'move', (0, 2.0, False))]
+    with pytest.raises(codec.DecodeError, match=r'2 joint\(s\) and gives 1 position'):
+        moves(['linear.x', 'linear.y'], [1.0])
+    with pytest.raises(codec.DecodeError, match="'bogus', neither an axis"):
+        moves(['linear.x', 'bogus'], [1.0, 2.0])

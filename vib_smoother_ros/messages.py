@@ -20,7 +20,6 @@ in ``velocity``), ``cable_length`` (std_msgs/Float64) for plants with a cable an
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Final
 
 from vib_smoother_ros import codec
@@ -135,14 +134,26 @@ def move_events(stamp_ns: int, data: bytes, *, absolute: bool, feedback: Mapping
                 ) -> Iterator[tuple[int, str, object]]:
     """Target moves from a ``move_by``/``move_to`` JointState: joint names are axis names
     (``linear.x``) or, for ``move_to``, the position-feedback joint names; positions are the
-    displacements or targets.  A name that is neither is refused (a NaN move, so it is counted
-    and reported)."""
+    displacements or targets.
+
+    Raises
+    ------
+    codec.DecodeError
+        For a message that is not such a JointState, whose names and positions differ in number,
+        or that names a joint that is neither: none of its moves is made (a part of one would be).
+    """
     _, names, positions, _ = codec.read_joint_state(data)
+    if len(names) != len(positions):
+        raise codec.DecodeError(f'a move names {len(names)} joint(s) and gives {len(positions)} '
+                                'position(s)')
     by_joint = {joint: axis for axis, joint in feedback.items()}
-    for name, value in zip(names, positions, strict=False):
-        axis = AXES.index(name) if name in AXES else by_joint.get(name)
-        yield stamp_ns, 'move', (0 if axis is None else axis,
-                                 value if axis is not None else math.nan, absolute)
+    axes = [AXES.index(n) if n in AXES else by_joint.get(n) for n in names]
+    if None in axes:
+        bad = names[axes.index(None)]
+        raise codec.DecodeError(f'a move names {bad!r}, neither an axis ({", ".join(AXES)}) nor a '
+                                'position-feedback joint')
+    for axis, value in zip(axes, positions, strict=True):
+        yield stamp_ns, 'move', (axis, value, absolute)
 
 
 def input_events(messages: Iterable[RawMessage], *, stamped: bool,

@@ -74,14 +74,28 @@ def read(path: str | Path) -> Sections:
 
 
 def _applies(section: str, name: str, namespace: str) -> tuple[bool, bool]:
-    """(applies, own): whether a section applies to the node, and whether it names it."""
-    ns = namespace.rstrip('/')
-    fq = f'{ns}/{name}'
+    """(applies, own): whether a section applies to the node, and whether it names it.
+
+    ``/**`` applies to every node without naming it.  A bare name (``smoother``) names the node
+    in any namespace.  Any other key is a fully qualified pattern, as rcl matches them: ``*``
+    stands for one token, ``**`` for any number (``/**/smoother``, ``/crane1/*``)."""
     if section == '/**':
         return True, False
-    if section in (name, fq, f'/{name}' if not ns else fq, f'{ns}/*'):
+    if section == name:
         return True, True
-    return False, False
+    fq = f'{namespace.rstrip("/")}/{name}'
+    hit = section.startswith('/') and _matches(section.strip('/').split('/'),
+                                               fq.strip('/').split('/'))
+    return hit, hit
+
+
+def _matches(pattern: list[str], tokens: list[str]) -> bool:
+    """Whether name ``tokens`` match ``pattern`` tokens (``*`` one token, ``**`` any number)."""
+    if not pattern:
+        return not tokens
+    if pattern[0] == '**':
+        return any(_matches(pattern[1:], tokens[i:]) for i in range(len(tokens) + 1))
+    return bool(tokens) and pattern[0] in ('*', tokens[0]) and _matches(pattern[1:], tokens[1:])
 
 
 @dataclass(slots=True)

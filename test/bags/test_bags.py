@@ -651,3 +651,21 @@ def test_a_move_running_when_the_bag_ends_is_not_reported(teleop, tmp_path):
     proc = cli('report', only)
     assert proc.returncode == 2
     assert 'still running when the bag ended' in proc.stderr
+
+
+@pytest.mark.parametrize(('section', 'namespace', 'applies'), [
+    ('smoother', '/crane1', True), ('/crane1/smoother', '/crane1', True),
+    ('/crane1/*', '/crane1', True), ('/**/smoother', '/crane1', True),
+    ('/**/smoother', '/', True), ('/*/smoother', '/crane1', True), ('/*/smoother', '/', False),
+    ('/**', '/site/crane1', True), ('/site/**/smoother', '/site/a/b', True),
+    ('/crane2/smoother', '/crane1', False), ('/smoother', '/crane1', False),
+    ('/crane1/plant', '/crane1', False)])
+def test_sections_apply_by_rcls_wildcards(tmp_path, section, namespace, applies):
+    """Review finding: ``/**/smoother``, the standard rcl wildcard, applied to nothing (a warning
+    said so, and the tuning kept its defaults while rcl applied the section's use_sim_time)."""
+    from vib_smoother_ros.engine.settings import smoother_from_files
+
+    params = tmp_path / 'p.yaml'
+    params.write_text(f'{section}:\n  ros__parameters:\n    shaper: "zv"\n')
+    config, _, _ = smoother_from_files([params], namespace=namespace)
+    assert (config.shaper == 'zv') is applies

@@ -213,8 +213,9 @@ def test_a_clock_that_goes_back_plays_a_waiting_command_at_once(ros, procs):
 
 @pytest.mark.ros
 def test_plant_parameters_are_read_only(ros, procs):
-    """Review finding: cable_length_m was accepted at run time (successful) and ignored, the
-    plant simulating 5 m on; it is refused as read-only, like rate_hz."""
+    """Review findings: cable_length_m was accepted at run time (successful) and ignored, the
+    plant simulating 5 m on; it is refused as read-only, like rate_hz.  use_sim_time (which froze
+    the plant without a /clock) and undeclared names are refused too."""
     procs.start('plant_node', '-p', 'model:=bridge_crane', name='plant')
     client = AsyncParameterClient(ros.node, 'plant')
     ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
@@ -226,6 +227,19 @@ def test_plant_parameters_are_read_only(ros, procs):
     fut = client.get_parameters(['cable_length_m'])
     ros.spin_until(fut.done, 10.0, 'get_parameters')
     assert fut.result().values[0].double_value == 5.0
+    for p in (Parameter('use_sim_time', value=True), Parameter('foo', value='bar')):
+        fut = client.set_parameters([p])  # the tick clock froze the plant; a name was accepted
+        ros.spin_until(fut.done, 10.0, 'set_parameters')
+        result = fut.result().results[0]
+        assert not result.successful
+        assert 'set at start' in result.reason
+
+
+@pytest.mark.ros
+def test_publish_clock_with_sim_time_exits_2_with_one_line(procs):
+    """Review finding: the plant ticked on the /clock it was to publish itself (a deadlock)."""
+    assert 'publish_clock with use_sim_time' in procs.start_error(
+        'plant_node', '-p', 'publish_clock:=true', '-p', 'use_sim_time:=true')
 
 
 @pytest.mark.ros

@@ -393,3 +393,35 @@ def test_estop_publishers_coming_and_going_never_end_the_node(ros, procs):
     h.estop.publish(Bool(data=True))
     ros.spin_until(lambda: any(h.x(m) == 0.0 for m in h.out[before:]), 10.0, 'a zero output')
     assert h.proc.poll() is None
+
+
+@pytest.mark.ros
+def test_tuning_measured_set_live_subscribes_to_joint_states(ros, procs):
+    """Review finding: ``tuning: measured`` set at run time was accepted, but joint_states (the
+    swing it estimates from) was subscribed only at configure: the estimate never got a sample."""
+    procs.start('smoother_node', name='smoother')
+    client = AsyncParameterClient(ros.node, 'smoother')
+    ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
+    assert ros.node.count_subscribers('joint_states') == 0
+    fut = client.set_parameters([Parameter('tuning', value='measured')])
+    ros.spin_until(fut.done, 10.0, 'set_parameters')
+    assert fut.result().results[0].successful
+    ros.spin_until(lambda: ros.node.count_subscribers('joint_states') == 1, 10.0,
+                   'the joint_states subscription')
+
+
+@pytest.mark.ros
+def test_use_sim_time_follows_the_same_section_rules(ros, procs, tmp_path):
+    """Review finding: under ``__ns:=/crane1`` a bare ``smoother:`` section set the tuning (the
+    package's rule) but not use_sim_time (rcl's rule: a bare name is the root namespace's), so
+    the node ran a config half applied.  One rule now sets both."""
+    params = tmp_path / 'p.yaml'
+    params.write_text('smoother:\n  ros__parameters:\n    use_sim_time: true\n    shaper: "zv"\n')
+    procs.start('smoother_node', '--params-file', str(params), '-r', '__ns:=/crane1',
+                name='smoother')
+    client = AsyncParameterClient(ros.node, '/crane1/smoother')
+    ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
+    fut = client.get_parameters(['use_sim_time', 'shaper'])
+    ros.spin_until(fut.done, 10.0, 'get_parameters')
+    sim, shaper = fut.result().values
+    assert (sim.bool_value, shaper.string_value) == (True, 'zv')

@@ -95,6 +95,12 @@ def load_node_parameters(node: Node, specs: Iterable[ParamSpec], argv: list[str]
                   overrides=overrides, extra_known=extra_known)
     for w in loaded.warnings:
         node.get_logger().warning(w)
+    sim = loaded.values.get('use_sim_time')  # rcl matches sections by rules of its own (a bare
+    if sim is not None:  # name only in the root namespace): this loader's rules decide for all
+        if not isinstance(sim, bool):
+            raise ParamsFileError(f'use_sim_time must be true or false, got {sim!r}')
+        if sim != node.get_parameter('use_sim_time').value:
+            node.set_parameters([Parameter('use_sim_time', value=sim)])
     values: dict[str, Value] = {}
     for spec in specs:
         value = loaded.values.get(spec.name, spec.default)

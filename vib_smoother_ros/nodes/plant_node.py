@@ -48,6 +48,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
@@ -78,6 +79,8 @@ from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
+
+    from rclpy.parameter import Parameter
 
     from vib_smoother_ros.types import FloatArray
 
@@ -122,9 +125,21 @@ class PlantNode(LifecycleNode):
         self._diverged = ''  # why the model stopped (DivergenceError), '' while it runs
         self._entities: list[Any] = []
         self._timer = self._diag_timer = None
+        if self._settings.publish_clock and self.get_parameter('use_sim_time').value:
+            raise ValueError('publish_clock with use_sim_time: the plant would tick on the /clock '
+                             'it publishes itself (it is the clock: leave use_sim_time false)')
+        self.add_on_set_parameters_callback(self._refuse_changes)
         if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
+
+    @staticmethod
+    def _refuse_changes(params: list[Parameter]) -> SetParametersResult:
+        """Every parameter is set at start: the declared ones are read-only (rclpy refuses them
+        before this), ``use_sim_time`` (the tick clock) and undeclared names are refused here."""
+        names = ', '.join(p.name for p in params)
+        return SetParametersResult(successful=False, reason=f'{names}: plant_node parameters are '
+                                   'set at start; restart the node with the new values')
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Publishers and the command subscription."""

@@ -167,9 +167,9 @@ class SmootherNode(LifecycleNode):
                                      raw=True)]
         if self._stop_pos_pub is not None:
             self._extra.append(self._stop_pos_pub)
+        self._joints_sub = None
         if s.feedback() or self._config.tuning == 'measured':
-            self._extra.append(self.create_subscription(JointState, messages.JOINT_STATES,
-                                                        self._on_joints, SENSOR_QOS, raw=True))
+            self._subscribe_joints()
         self._estop_sub = AdaptiveSubscription(self, Bool, 'estop', self._on_estop)
         self.get_logger().info(f'configured: shaping {list(self._config.axes)} with '
                                f'{self._config.shaper} at {self._config.rate_hz:g} Hz')
@@ -226,6 +226,13 @@ class SmootherNode(LifecycleNode):
         self._driver = None
         self._publishing = False
 
+    def _subscribe_joints(self) -> None:
+        """Subscribe to joint_states (position feedback, the measured swing), once."""
+        if self._joints_sub is None:
+            self._joints_sub = self.create_subscription(JointState, messages.JOINT_STATES,
+                                                        self._on_joints, SENSOR_QOS, raw=True)
+            self._extra.append(self._joints_sub)
+
     def _stop_timers(self) -> None:
         for name in ('_tick_timer', '_watch_timer'):
             timer = getattr(self, name, None)
@@ -268,6 +275,8 @@ class SmootherNode(LifecycleNode):
         self._config = new
         if self._driver is not None:
             self._driver.reconfigure(self._now_ns(), new)
+            if new.tuning == 'measured':  # switched on live: the swing comes from joint_states
+                self._subscribe_joints()
 
     # -------------------------------------------------------------- inputs
     def _now_ns(self) -> int:
@@ -307,14 +316,16 @@ class SmootherNode(LifecycleNode):
     def _on_move(self, data: bytes, *, absolute: bool) -> None:
         if self._driver is None:
             return
+        topic = 'move_to' if absolute else 'move_by'
         try:
-            for stamp, _, (axis, value, absolute_) in messages.move_events(
-                    self._now_ns(), data, absolute=absolute, feedback=self._settings.feedback()):
-                self._driver.move(stamp, axis, value, absolute=absolute_)
-                self.get_logger().info(f'{"move_to" if absolute else "move_by"} '
-                                       f'{AXES[axis] if 0 <= axis < 6 else "?"} {value:g}')
-        except codec.DecodeError:
+            moves = list(messages.move_events(self._now_ns(), data, absolute=absolute,
+                                              feedback=self._settings.feedback()))
+        except codec.DecodeError as err:
+            self.get_logger().warning(f'{topic}: refused ({err})')
             return
+        for stamp, _, (axis, value, absolute_) in moves:
+            self._driver.move(stamp, axis, value, absolute=absolute_)
+            self.get_logger().info(f'{topic} {AXES[axis]} {value:g}')
 
     def _on_estop(self, data: bytes) -> None:
         if self._driver is None:
