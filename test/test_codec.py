@@ -184,3 +184,26 @@ def test_a_malformed_move_is_refused_whole():
         moves(['linear.x', 'linear.y'], [1.0])
     with pytest.raises(codec.DecodeError, match="'bogus', neither an axis"):
         moves(['linear.x', 'bogus'], [1.0, 2.0])
+
+
+def test_a_malformed_move_in_a_bag_is_counted_not_fatal():
+    """Review finding (of the fix above): raising for a malformed move aborted a whole replay,
+    where the node refuses the one message.  Offline it is refused and counted as the node
+    counts it, its reason in the engine's last refusal, and a good move after it still runs."""
+    from vib_smoother_ros.bags.io import RawMessage
+    from vib_smoother_ros.engine.config import SmootherConfig
+    from vib_smoother_ros.engine.driver import Driver, run_offline
+    from vib_smoother_ros.messages import input_events
+
+    s = 1_000_000_000
+    bags = [RawMessage('/move_by', codec.JOINT_STATE, s, codec.joint_state(s, ['bogus'], [1.0])),
+            RawMessage('/move_by', codec.JOINT_STATE, 2 * s,
+                       codec.joint_state(2 * s, ['linear.x'], [0.2]))]
+    driver = Driver(SmootherConfig.from_mapping({'cable_length_m': 2.0}))
+    seen = []
+    run_offline(driver, input_events(bags, stamped=False), start_ns=0, end_ns=20 * s,
+                on_tick=lambda tick: seen.append(float(tick.command[0])))
+    status = driver.engine.status()
+    assert status.refused_moves == 1
+    assert "'bogus'" in status.last_refusal
+    assert sum(seen) * 0.01 == pytest.approx(0.2, abs=1e-6)  # the good move travelled 0.2 m

@@ -140,7 +140,8 @@ def move_events(stamp_ns: int, data: bytes, *, absolute: bool, feedback: Mapping
     ------
     codec.DecodeError
         For a message that is not such a JointState, whose names and positions differ in number,
-        or that names a joint that is neither: none of its moves is made (a part of one would be).
+        or that names a joint that is neither: none of its moves is made (a part of one would be);
+        the callers refuse it whole (:meth:`~vib_smoother_ros.engine.driver.Driver.refuse_move`).
     """
     _, names, positions, _ = codec.read_joint_state(data)
     if len(names) != len(positions):
@@ -186,5 +187,8 @@ def input_events(messages: Iterable[RawMessage], *, stamped: bool,
             yield from joint_events(m.stamp_ns, m.data, feedback=feedback,
                                     swing_joint=swing_joint)
         elif kind == 'move':
-            yield from move_events(m.stamp_ns, m.data, absolute=topic == 'move_to',
-                                   feedback=feedback)
+            try:  # decoded whole first: a malformed move is refused, as the node refuses it
+                yield from list(move_events(m.stamp_ns, m.data, absolute=topic == 'move_to',
+                                            feedback=feedback))
+            except codec.DecodeError as err:
+                yield m.stamp_ns, 'refused_move', f'{topic}: {err}'

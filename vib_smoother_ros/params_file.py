@@ -76,17 +76,16 @@ def read(path: str | Path) -> Sections:
 def _applies(section: str, name: str, namespace: str) -> tuple[bool, bool]:
     """(applies, own): whether a section applies to the node, and whether it names it.
 
-    ``/**`` applies to every node without naming it.  A bare name (``smoother``) names the node
-    in any namespace.  Any other key is a fully qualified pattern, as rcl matches them: ``*``
-    stands for one token, ``**`` for any number (``/**/smoother``, ``/crane1/*``)."""
-    if section == '/**':
-        return True, False
+    A bare name (``smoother``) names the node in any namespace.  Any other key is a fully
+    qualified pattern, as rcl matches them: ``*`` stands for one token, ``**`` for any number
+    (``/**/smoother``, ``/crane1/*``, ``/**``).  A pattern names the node when its last token is
+    the node's name; one that ends in a wildcard applies to other nodes too."""
     if section == name:
         return True, True
     fq = f'{namespace.rstrip("/")}/{name}'
-    hit = section.startswith('/') and _matches(section.strip('/').split('/'),
-                                               fq.strip('/').split('/'))
-    return hit, hit
+    tokens = section.strip('/').split('/')
+    hit = section.startswith('/') and _matches(tokens, fq.strip('/').split('/'))
+    return hit, hit and tokens[-1] == name
 
 
 def _matches(pattern: list[str], tokens: list[str]) -> bool:
@@ -140,7 +139,7 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
                            f'{", ".join(sorted(by_name))}')
                     if own:
                         raise ParamsFileError(msg)
-                    out.warnings.append(msg + ' (ignored: /** applies to every node)')
+                    out.warnings.append(msg + f' (ignored: {section} applies to other nodes too)')
                     continue
                 out.values[key] = value  # type: ignore[assignment]
                 origin[key] = f'{path} ({section})'

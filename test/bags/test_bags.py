@@ -607,15 +607,19 @@ def test_report_holds_each_command_until_the_next(teleop, tmp_path):
     """Review findings: commands logged only when they change gave the whole travel as coast and
     3.28 s of delay (the release was the last non-zero sample, seconds before the command went to
     zero); a stamp written twice gave NaN peak acceleration.  A command holds until the next
-    message: the release is the first zero, and the figures are the fixed-rate recording's."""
+    message: the release is the first zero, and the figures are the fixed-rate recording's.  (The
+    recording repeats a held command each second, as a teleop node that may not time out does;
+    two seconds of silence end a move, below.)"""
     bag, full = teleop
     last = {}
 
     def changed(m):
         if m.topic not in ('/cmd_vel', '/cmd_vel_smoothed'):
             return 1
-        new = last.get(m.topic) != m.data
-        last[m.topic] = m.data
+        data, ns = last.get(m.topic, (None, 0))
+        new = data != m.data or m.stamp_ns - ns >= 1_000_000_000
+        if new:
+            last[m.topic] = (m.data, m.stamp_ns)
         return int(new)
 
     sparse = report(_rewritten(bag, tmp_path / 'sparse', changed)).summary['runs']['/']['moves']
@@ -630,6 +634,25 @@ def test_report_holds_each_command_until_the_next(teleop, tmp_path):
     after = [(m.stamp_ns - t0) / 1e9 for m in ops if not any(codec.read_twist(m.data))
              and (m.stamp_ns - t0) / 1e9 > full[0]['start_s']]
     assert full[0]['operator_end_s'] == pytest.approx(after[0], abs=1e-9)  # the first zero
+
+
+def test_an_operator_who_falls_silent_released_at_the_last_command(teleop, tmp_path):
+    """Review finding (of the hold above): a publisher that stops without a zero held its last
+    command for ever, merging every later move into the first and then dropping it as running
+    (exit 2).  Two seconds of silence (MERGE_GAP_S) release it at its last message, as the
+    fixed-rate recording's last non-zero sample."""
+    bag, full = teleop
+    t0 = read_messages(bag)[0].stamp_ns
+    quiet = [(t0 + round(m['operator_end_s'] * 1e9), t0 + round((m['operator_end_s'] + 2.0)
+                                                                * 1e9)) for m in full]
+    silent = _rewritten(bag, tmp_path / 'silent', lambda m: int(m.topic != '/cmd_vel' or not any(
+        a <= m.stamp_ns < b for a, b in quiet)))  # no zeros for 2 s after each release
+    moves = report(silent).summary['runs']['/']['moves']
+    assert len(moves) == len(full) == 3
+    for a, b in zip(full, moves, strict=True):
+        assert b['operator_end_s'] == pytest.approx(a['operator_end_s'] - 0.05, abs=1e-9)
+        assert b['start_s'] == a['start_s']
+        assert b['residual_swing_rad'] == a['residual_swing_rad']
 
 
 def test_a_move_running_when_the_bag_ends_is_not_reported(teleop, tmp_path):
@@ -669,3 +692,23 @@ def test_sections_apply_by_rcls_wildcards(tmp_path, section, namespace, applies)
     params.write_text(f'{section}:\n  ros__parameters:\n    shaper: "zv"\n')
     config, _, _ = smoother_from_files([params], namespace=namespace)
     assert (config.shaper == 'zv') is applies
+
+
+@pytest.mark.parametrize(('section', 'own'), [
+    ('smoother', True), ('/**/smoother', True), ('/crane1/smoother', True), ('/**', False),
+    ('/**/*', False), ('/crane1/*', False), ('/crane1/**', False)])
+def test_an_unknown_key_is_an_error_only_in_a_section_naming_the_node(tmp_path, section, own):
+    """Review finding: ``/**/*:`` (which matches what ``/**:`` matches) was taken for the node's
+    own section, so a smoother-only key in it stopped plant_node; a section ending in a wildcard
+    gets a warning, one ending in the node's name an error."""
+    from vib_smoother_ros.engine.settings import smoother_from_files
+    from vib_smoother_ros.params_file import ParamsFileError
+
+    params = tmp_path / 'p.yaml'
+    params.write_text(f'{section}:\n  ros__parameters:\n    trolley_mass_kg: 3.0\n')
+    if own:
+        with pytest.raises(ParamsFileError, match='unknown parameter'):
+            smoother_from_files([params], namespace='/crane1')
+    else:
+        _, _, warnings = smoother_from_files([params], namespace='/crane1')
+        assert any('applies to other nodes too' in w for w in warnings)

@@ -274,3 +274,13 @@ def test_a_diverging_model_stops_with_an_error_and_no_non_finite_reading(ros, pr
     ros.spin_for(0.5)
     assert len(js) == count  # stopped
     assert 'diverged' in procs.log('plant')
+    from lifecycle_msgs.msg import Transition
+
+    from test.nodes.test_lifecycle import Lifecycle
+
+    life = Lifecycle(ros, 'plant')  # review: a re-activation stepped the diverged state again
+    assert life.transition(Transition.TRANSITION_DEACTIVATE)
+    assert not life.transition(Transition.TRANSITION_ACTIVATE)
+    assert life.state() == 'inactive'
+    ros.spin_for(0.3)
+    assert len(js) == count

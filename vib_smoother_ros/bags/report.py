@@ -6,8 +6,11 @@ demo.  A run under ``/raw`` is the unshaped reference; the others get their redu
 
 A *move* is a span where the operator's ``/cmd_vel`` is non-zero, merged across pauses shorter
 than ``MERGE_GAP_S``.  A command holds until the next message (a zero-order hold, as a drive
-plays it): the operator *releases* at the first zero message after the last non-zero one, so a
-recording that logs a command only when it changes gives the same figures as one at a fixed rate.
+plays it) for ``MERGE_GAP_S`` at most: the operator *releases* at the first zero message after
+the last non-zero one, or at the last non-zero one when that long a silence follows (a publisher
+that stopped: the node's own command timeout stops the drive sooner).  So a recording that logs
+a command only when it changes (at least every ``MERGE_GAP_S``) gives the figures of one at a
+fixed rate.
 A move still running when the bag ends has no residual to measure: it is not reported, and
 ``running_at_end_s`` gives its start.  Per move and run (definitions in README, "Reports"):
 
@@ -131,17 +134,28 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
         by_topic[p + '/cmd_vel_smoothed'] = (r, topics[p + '/cmd_vel_smoothed'])
         by_topic[p + '/joint_states'] = (r, codec.JOINT_STATE)
     op_type = topics['/cmd_vel']
-    # the move under way: its start, the operator's release (NaN while the command is non-zero)
-    state = {'start': math.nan, 'release': math.nan, 'n': 0, 'running': math.nan}
+    # the move under way: its start, its last non-zero command, the operator's release (NaN
+    # while the command is non-zero)
+    state = {'start': math.nan, 'active': math.nan, 'release': math.nan, 'n': 0,
+             'running': math.nan}
+
+    def released_by(t: float) -> float:
+        """The release of the move under way by time ``t``: its first zero, or its last non-zero
+        command when the operator fell silent for ``MERGE_GAP_S`` (NaN: still holding)."""
+        if math.isnan(state['release']) and t - state['active'] >= MERGE_GAP_S:
+            return state['active']
+        return state['release']
     seen = 0
 
     def vector(data: bytes, msgtype: str) -> tuple[float, ...]:
         return (codec.read_twist_stamped(data)[2] if msgtype == codec.TWIST_STAMPED
                 else codec.read_twist(data))
 
-    def close(until: float) -> None:
+    def close(until: float, now: float) -> None:
+        """End the move under way at ``now``; its residual window ends at ``until``."""
         if math.isnan(state['start']):
             return
+        state['release'] = released_by(now)
         if math.isnan(state['release']):  # the bag ended with the command non-zero
             state['running'] = state['start']
             return
@@ -164,12 +178,13 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
             if m.topic == '/cmd_vel':
                 vec = vector(m.data, op_type)
                 if any(abs(v) > _EPS for v in vec):
-                    if math.isnan(state['start']) or t - state['release'] >= MERGE_GAP_S:
-                        close(t)
+                    if math.isnan(state['start']) or t - released_by(t) >= MERGE_GAP_S:
+                        close(t, t)
                         state['start'] = t
+                    state['active'] = t
                     state['release'] = math.nan
                 elif not math.isnan(state['start']) and math.isnan(state['release']):
-                    state['release'] = t
+                    state['release'] = released_by(t) if t - state['active'] >= MERGE_GAP_S else t
                 for i, v in enumerate(vec):
                     if v != 0.0 or i in operator:
                         operator.setdefault(i, _Series(0.0, width)).add(t, v)
@@ -203,7 +218,7 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
                     run.plot_cable.add(t, joints['cable'])
     except codec.DecodeError as err:
         raise BagError(f'{path}: a message does not decode ({err})') from None
-    close(span + 1.0)
+    close(span + 1.0, span)
     running = None if math.isnan(state['running']) else state['running']
     if state['n'] == 0 and running is not None:
         raise BagError(f'{path}: the only move (from {running:.2f} s) was still running when the '

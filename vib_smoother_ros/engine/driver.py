@@ -61,9 +61,9 @@ if TYPE_CHECKING:
     from vib_smoother_ros.plants.base import Plant
     from vib_smoother_ros.types import FloatArray
 
-ORDER: Final = ('config', 'length', 'position', 'swing', 'move', 'command')
+ORDER: Final = ('config', 'length', 'position', 'swing', 'move', 'refused_move', 'command')
 _RANK: Final = {k: i for i, k in enumerate(ORDER)}
-KEPT_ACROSS_JUMPS: Final = frozenset({'config', 'move'})  # inputs a backward clock jump keeps
+KEPT_ACROSS_JUMPS: Final = frozenset({'config', 'move', 'refused_move'})  # kept across a jump back
 DIAGNOSTICS_PERIOD_S: Final = 1.0  # the steady diagnostics report
 DIAGNOSTICS_MIN_GAP_S: Final = 0.2  # changes of state are reported at most this often
 OFFLINE_TAIL_S: Final = 5.0  # offline runs tick this long past the longest kernel after the input
@@ -215,6 +215,11 @@ class Driver:
         position (``move_to``); a refusal is counted and reported in diagnostics."""
         self._push(stamp_ns, 'move', (axis, float(value), absolute))
 
+    def refuse_move(self, stamp_ns: int, why: str) -> None:
+        """A move message that could not be read (``why``): refused whole, counted and reported
+        as the engine's own refusals are."""
+        self._push(stamp_ns, 'refused_move', why)
+
     def reconfigure(self, stamp_ns: int, config: SmootherConfig) -> None:
         """A validated new configuration, in force from the next tick at or after the stamp."""
         self._push(stamp_ns, 'config', config)
@@ -262,6 +267,8 @@ class Driver:
             elif kind == 'move':
                 axis, value, absolute = payload
                 (eng.move_to if absolute else eng.move_by)(axis, value)
+            elif kind == 'refused_move':
+                eng.refuse_move(payload)
             else:
                 eng.reconfigure(payload)
                 self.tracker.reset()

@@ -364,6 +364,10 @@ class CommandSmoother:
         ax.retries = 0
         return self._start_move(axis, target - self._stop_position(ax), target)
 
+    def refuse_move(self, why: str) -> str:
+        """Count a move refused before it reached the engine (a malformed message)."""
+        return self._refuse(why)
+
     def _refuse(self, why: str) -> str:
         self._counts['refused_moves'] += 1
         self._last_refusal = why

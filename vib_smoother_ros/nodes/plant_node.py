@@ -162,7 +162,10 @@ class PlantNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Start stepping and publishing."""
+        """Start stepping and publishing (refused once the model has diverged)."""
+        if self._diverged:
+            self.get_logger().error(f'cannot activate: {self._diverged}; restart the node')
+            return TransitionCallbackReturn.FAILURE
         self._last_tick_ns = None
         self._timer = self.create_timer(1.0 / self._settings.rate_hz, self._on_tick)
         self._diag_timer = self.create_timer(1.0, self._on_diagnostics)

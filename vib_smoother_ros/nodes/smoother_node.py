@@ -320,8 +320,8 @@ class SmootherNode(LifecycleNode):
         try:
             moves = list(messages.move_events(self._now_ns(), data, absolute=absolute,
                                               feedback=self._settings.feedback()))
-        except codec.DecodeError as err:
-            self.get_logger().warning(f'{topic}: refused ({err})')
+        except codec.DecodeError as err:  # refused whole: counted, logged and diagnosed
+            self._driver.refuse_move(self._now_ns(), f'{topic}: {err}')
             return
         for stamp, _, (axis, value, absolute_) in moves:
             self._driver.move(stamp, axis, value, absolute=absolute_)

@@ -151,7 +151,8 @@ STIFF_STEP: Final = 0.2
 """The largest :math:`h|\\lambda|` an RK4 substep ``h`` takes, :math:`\\lambda` the plant's fastest
 eigenvalue at rest (:func:`stable_step_s`).  RK4 is stable up to :math:`h|\\lambda| = 2.8` on
 the real axis; at 0.2 its local error is :math:`(h\\lambda)^5/120 < 3 \\cdot 10^{-6}` of the
-state's change.  Every shipped config stays at :math:`h|\\lambda| \\le 0.11` with its 5 ms."""
+state's change.  Every shipped config stays at :math:`h|\\lambda| \\le 0.11` with its own step
+(5 ms; the links' and tanks' accuracy bounds, shorter), so none changes."""
 
 
 def stable_step_s(plant: Plant, step_s: float) -> float:
