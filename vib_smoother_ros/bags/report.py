@@ -145,6 +145,7 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
         if math.isnan(state['release']) and t - state['active'] >= MERGE_GAP_S:
             return state['active']
         return state['release']
+
     seen = 0
 
     def vector(data: bytes, msgtype: str) -> tuple[float, ...]:
@@ -184,7 +185,8 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
                     state['active'] = t
                     state['release'] = math.nan
                 elif not math.isnan(state['start']) and math.isnan(state['release']):
-                    state['release'] = released_by(t) if t - state['active'] >= MERGE_GAP_S else t
+                    released = released_by(t)  # a zero after a silence: released before it
+                    state['release'] = t if math.isnan(released) else released
                 for i, v in enumerate(vec):
                     if v != 0.0 or i in operator:
                         operator.setdefault(i, _Series(0.0, width)).add(t, v)
