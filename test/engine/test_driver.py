@@ -4,6 +4,7 @@ Everything here is ROS-free and runs on explicit times; the node tests check the
 through real processes.
 """
 
+import math
 import subprocess
 import sys
 
@@ -389,3 +390,72 @@ def test_ticks_import_nothing_once_the_driver_is_built():
                           text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == ''
+
+
+def test_a_fault_while_applying_inputs_ramps_to_zero_and_the_tick_returns(monkeypatch):
+    """Review finding: inputs were applied outside the fault guard, so a failing input (the live
+    frequency fit on a swing of 1e200) escaped Driver.tick with the drive at 0.5 m/s; in the
+    node, spin then died without the final zero.  Now it is a fault: counted, ramped to zero."""
+    d = Driver(SmootherConfig.from_mapping({'tuning': 'measured'}))
+    period = d.period_ns
+    for k in range(2000):
+        d.command(k * period, [0.5, 0, 0, 0, 0, 0])
+        d.tick(k * period)
+    assert d.tick(2000 * period).command[0] == pytest.approx(0.5)
+
+    def broken(*_args):
+        raise ValueError('array must not contain infs or NaNs')
+
+    monkeypatch.setattr(d.tracker, 'update', broken)
+    d.swing(2001 * period, 0.01)
+    out = [float(d.tick(k * period).command[0]) for k in range(2001, 2200)]
+    assert d.stats.faults == 1
+    step = d.config.max_acceleration[0] / d.config.rate_hz
+    assert np.all(np.abs(np.diff([0.5, *out])) <= step + 1e-12)
+    assert out[-1] == 0.0
+
+
+def test_a_swing_no_pendulum_has_is_skipped_by_the_tracker():
+    """Review finding: a finite but huge swing (1e200 rad, a corrupt joint_states value) made
+    the fit's SVD raise; a sample beyond pi rad is skipped like a NaN one."""
+    d = Driver(SmootherConfig.from_mapping({'tuning': 'measured'}))
+    period = d.period_ns
+    for k in range(3000):
+        d.command(k * period, [0.5, 0, 0, 0, 0, 0])
+        d.swing(k * period, 1e200 * math.sin(0.05 * k))
+        d.tick(k * period)
+    assert d.stats.faults == 0
+    assert d.tracker.update(3001 * period, 4.0) is None
+
+
+def test_a_hoist_stopped_dead_at_the_limit_is_planned_in_bounded_time(monkeypatch):
+    """Review finding: hoisting up at 100 m/s into min_length_m, the predicted course kinks harder
+    than the swing model follows, its phase runs backwards, and the look-ahead doubled its plan
+    without end (36 million ticks, 13 s in one tick, then MemoryError).  The plan is bounded by
+    the slowest swing the length range allows; such a course is planned still."""
+    from vib_smoother_ros.engine import smoother
+
+    sizes = []
+    real = smoother.hoist_course
+
+    def spy(*args, **kwargs):
+        sizes.append(kwargs['ticks'])
+        if kwargs['ticks'] >= 100_000:  # (a fault, counted: the old loop went on to 36 million)
+            raise MemoryError(f'a plan of {kwargs["ticks"]} ticks')
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(smoother, 'hoist_course', spy)
+    cfg = SmootherConfig.from_mapping({
+        'rate_hz': 100.0, 'hoist_axis': 'linear.z', 'shaper': 'zv', 'min_length_m': 0.05,
+        'cable_length_m': 5.0, 'max_velocity': [1, 1, 100, 0, 0, 0],
+        'max_acceleration': [0.5, 0.5, 1000, 1, 1, 1]})
+    d = Driver(cfg)
+    length = 5.0
+    for k in range(60):
+        t = k * d.period_ns
+        d.command(t, [0.5, 0, 100.0, 0, 0, 0])
+        length = max(0.05, length - float(d.tick(t).command[2]) / 100.0)
+        d.length(t, length)
+        assert max(sizes, default=0) < 100_000, k
+    assert d.stats.faults == 0
+    assert sizes  # the look-ahead ran

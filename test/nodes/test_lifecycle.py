@@ -194,3 +194,36 @@ def test_lifecycle_cycles_keep_one_tick_timer_end_in_zero_and_keep_the_estop_lat
     push(1.5)  # the e-stop publisher says nothing more: the latch must hold
     assert len(out) > n + 50
     assert max(out[n:]) == 0.0
+
+
+@pytest.mark.ros
+def test_spin_sends_the_final_zero_when_a_callback_raises(domain):
+    """Review finding: ``on_exit`` (the smoother's final zero) ran only after a clean loop, so an
+    exception escaping a callback ended the node with the drive holding its last command."""
+    import os
+    import signal
+
+    import rclpy
+    from rclpy.node import Node
+
+    from vib_smoother_ros.nodes.common import spin
+
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = Node('spin_probe', context=ctx)
+
+    def fail():
+        raise RuntimeError('a callback failed')
+
+    node.create_timer(0.01, fail)
+    exits = []
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(RuntimeError, match='a callback failed'):
+            spin(node, on_exit=lambda: exits.append('final zero'))
+    finally:  # spin takes the signals, as a node's main does
+        for s, handler in handlers.items():
+            signal.signal(s, handler)
+    assert exits == ['final zero']
+    assert not ctx.ok()

@@ -314,7 +314,6 @@ class Driver:
         slotted = []
         for k in range(due):
             t = now_ns - (due - 1 - k) * period
-            self._apply_until(t)
             out = self._engine_tick(t)
             slotted.append((first + k * period, out))
             if self.plant is not None and self.x is not None:
@@ -333,10 +332,12 @@ class Driver:
                     due, () if on_slot else tuple(slotted))
 
     def _engine_tick(self, t: int) -> FloatArray:
-        """The engine's tick; after a fault, the last output ramped to zero at the acceleration
-        limit, whatever the engine says meanwhile, and the engine restarted from zero once the
-        output is there (its own state had not seen the ramp: following it again would step)."""
+        """The inputs due and the engine's tick; after a fault in either, the last output ramped
+        to zero at the acceleration limit, whatever the engine says meanwhile, and the engine
+        restarted from zero once the output is there (its own state had not seen the ramp:
+        following it again would step)."""
         try:
+            self._apply_until(t)
             out = self.engine.tick(t)
         except Exception as err:  # the tick must never die: ramp to zero, never step or hold
             self.stats.faults += 1

@@ -731,13 +731,21 @@ class CommandSmoother:
         if old is not None:
             reach = max(reach, float(old.phase[-1]))
         ticks = max(math.ceil(1.25 * reach / w0 * cfg.rate_hz), pending.size, 16)
+        # the swing reaches by then at the longest length allowed, unless the course has a kink
+        # harder than the swing model follows (a fast hoist stopped dead at the limit: the phase
+        # then runs backwards); such a course is planned still, and re-planned as it drifts
+        longest = max(ticks, math.ceil(2.5 * reach / math.sqrt(G / hi) * cfg.rate_hz))
+        hoist = self._course
         while True:
-            course = (np.full(2 * ticks + 1, length) if self._course is None else
-                      hoist_course(length, *self._course, rate_hz=cfg.rate_hz, ticks=2 * ticks,
+            course = (np.full(2 * ticks + 1, length) if hoist is None else
+                      hoist_course(length, *hoist, rate_hz=cfg.rate_hz, ticks=2 * ticks,
                                    lo_m=lo, hi_m=hi))
             swing = swing_solution(course, cfg.rate_hz)
             if swing.phase[ticks] >= reach:
                 break
+            if ticks >= longest:
+                hoist = None
+                continue
             ticks *= 2  # a lowered load swings slower: the kernel stretches
         ax.plan, ax.plan_hoist, ax.plan_swing, ax.plan_t0 = course, self._course, swing, self._tick
         return swing, old

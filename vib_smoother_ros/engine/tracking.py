@@ -26,6 +26,7 @@ from vib_smoother_ros.shaping.modefit import fit_free_swing
 from vib_smoother_ros.types import NS_PER_S
 
 MIN_AMPLITUDE_RAD: Final = 2e-3
+MAX_SWING_RAD: Final = math.pi  # a sample beyond is no swing angle (a corrupt reading): skipped
 MAX_REL_UNCERTAINTY: Final = 0.01
 SAMPLES_PER_PERIOD: Final = 16  # block means per expected period
 WINDOW_PERIODS: Final = 6.0  # the fitted window: the most recent periods of steady command
@@ -69,8 +70,8 @@ class FrequencyTracker:
     def update(self, stamp_ns: int, angle_rad: float, command: float = 0.0) -> float | None:
         """Add one sample (swing angle [rad], commanded velocity [m/s]); returns the accepted
         frequency estimate [Hz] or None while there is not enough evidence."""
-        if not math.isfinite(angle_rad) or not math.isfinite(command):
-            return self._accepted
+        if not abs(angle_rad) <= MAX_SWING_RAD or not math.isfinite(command):
+            return self._accepted  # NaN, or no pendulum's swing (a corrupt sample)
         t = stamp_ns / NS_PER_S
         if self._last_ns is not None:
             gap = (stamp_ns - self._last_ns) / NS_PER_S

@@ -194,7 +194,8 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
 
     ``on_signal`` is called on the first signal; if it returns True the node keeps spinning
     (a shaped stop in progress) until it returns True no more -- it is called again every spin --
-    or a second signal arrives.  ``on_exit`` runs last, before the node is destroyed.
+    or a second signal arrives.  ``on_exit`` runs last, before the node is destroyed, also when a
+    callback raised (the smoother's final zero: the drive must not keep the last command).
     """
     signals: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -202,12 +203,14 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     try:
-        while rclpy.ok(context=node.context) and not _finalized(node):
-            if signals and (len(signals) > 1 or on_signal is None or not on_signal()):
-                break
-            executor.spin_once(timeout_sec=0.05)
-        if on_exit is not None:
-            on_exit()
+        try:
+            while rclpy.ok(context=node.context) and not _finalized(node):
+                if signals and (len(signals) > 1 or on_signal is None or not on_signal()):
+                    break
+                executor.spin_once(timeout_sec=0.05)
+        finally:
+            if on_exit is not None:
+                on_exit()
     finally:
         executor.shutdown()
         node.destroy_node()
