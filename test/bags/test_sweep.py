@@ -177,3 +177,27 @@ def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path)
     data = json.loads((tmp_path / 'out' / 'results.json').read_text())
     assert data['complete'] is False
     assert data['finished'] < data['runs'] == 60
+
+
+def test_a_folder_gives_its_bags_and_mcap_files_and_names_what_it_skips(corpus, tmp_path):
+    """Review finding: a single ``.mcap`` (which replay reads) was refused as a sweep argument
+    and skipped without a word inside a folder, as was any folder that is no bag.  Both are
+    bags now, and what is skipped is named."""
+    from vib_smoother_ros.bags.sweep import bags_under
+
+    folder = tmp_path / 'fleet'
+    shutil.copytree(corpus / 'one', folder / 'a_bag')
+    shutil.copyfile(corpus / 'two' / 'two.mcap', folder / 'b_file.mcap')
+    (folder / 'notes').mkdir()
+    (folder / '.hidden').mkdir()
+    skipped = []
+    assert bags_under([folder], skipped) == [folder / 'a_bag', folder / 'b_file.mcap']
+    assert skipped == [folder / 'notes']
+    assert bags_under([folder / 'b_file.mcap']) == [folder / 'b_file.mcap']
+    proc = in_process('sweep', folder, '--params', CONFIG, '--plant', 'bridge_crane', '--grid',
+                      'shaper=zv', '--workers', '1', '--output', tmp_path / 'out')
+    assert proc.returncode == 0, proc.stderr
+    assert f'{folder / "notes"}: not a bag, skipped' in proc.stderr
+    rows = json.loads((tmp_path / 'out' / 'results.json').read_text())['rows']
+    assert {Path(r['bag']).name for r in rows} == {'a_bag', 'b_file.mcap'}
+    assert all(r['error'] == '' for r in rows)

@@ -213,3 +213,82 @@ def test_ctrl_c_during_replay_leaves_nothing(tmp_path):
     assert stderr.count('\n') == 1, stderr
     assert 'interrupted' in stderr
     assert list(tmp_path.iterdir()) == [tmp_path / 'in']
+
+
+def short_bag(tmp_path, name='short'):
+    """A 1.5 s trolley pulse, no cable."""
+    return write_scenario(Scenario(name, 'bridge_crane', 'x', _profile(1.5, (0.0, 1.0, 0, 0.1)),
+                                   None), tmp_path)
+
+
+def test_play_refuses_what_it_cannot_do_before_it_starts(ros_env, tmp_path):
+    """Review findings: ``--record take --overwrite`` of the input file ``take.mcap`` replaced
+    the input with the recording; a remap onto another played topic counted two streams as one
+    (a false LOSS, or an incompatible-type traceback); a type name of two parts was a
+    traceback.  Each is one line and exit 2, and the input is untouched."""
+    from vib_smoother_ros.nodes.player import ros_type
+
+    source = tmp_path / 'take.mcap'
+    source.write_bytes((ROOT / 'bags' / 'inching' / 'inching.mcap').read_bytes())
+    before = source.read_bytes()
+    proc = play_cli(ros_env, str(source), '--record', str(tmp_path / 'take'), '--topics',
+                    '/cmd_vel', '--overwrite')
+    assert proc.returncode == 2, proc.stderr
+    assert 'is an input' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert source.read_bytes() == before
+    proc = play_cli(ros_env, str(ROOT / 'bags' / 'inching'), '--remap',
+                    '/cable_length:=/cmd_vel')
+    assert proc.returncode == 2, proc.stderr
+    assert 'would carry two played topics' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    with pytest.raises(Exception, match='unknown message type std_msgs/Float64'):
+        ros_type('std_msgs/Float64')
+
+
+@pytest.mark.ros
+def test_a_record_topic_no_publisher_can_serve_is_not_lossless(ros, ros_env, tmp_path):
+    """Review finding: a best-effort publisher on a recorded topic (the recorder is reliable)
+    left the topic out of the bag and the run said lossless, exit 0.  It now names the topic
+    and exits 2.  The recording's copy keeps a dotted name whole (``run.v1.mcap``, it was
+    ``run.mcap``), and rcl no longer reads the command line (it took ``--remap A:=B`` as a
+    deprecated remap rule of its own)."""
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Float64
+
+    pub = ros.node.create_publisher(Float64, '/ext', qos_profile_sensor_data)
+    timer = ros.node.create_timer(0.05, lambda: pub.publish(Float64(data=1.0)))
+    p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play',
+                          str(short_bag(tmp_path)), '--remap', '/cmd_vel:=/renamed', '--record',
+                          str(tmp_path / 'run.v1'), '--topics', '/ext', '/renamed'],
+                         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ros.spin_until(lambda: p.poll() is not None, 60.0, 'play to finish')
+    timer.cancel()
+    stdout, stderr = p.communicate()
+    assert p.returncode == 2, (stdout, stderr)
+    assert 'incompatible QoS, not recorded: /ext' in stdout
+    assert 'Found remap rule' not in stderr
+    assert (tmp_path / 'run.v1.mcap').is_file()
+    assert not (tmp_path / 'run.mcap').exists()
+    assert {m.topic for m in read_messages(tmp_path / 'run.v1')} == {'/renamed'}
+
+
+@pytest.mark.ros
+def test_a_second_ctrl_c_ends_at_once_and_leaves_nothing(ros_env, tmp_path):
+    """Review finding: the second signal's os._exit left the staging folder (and a 0-byte MCAP)
+    behind; it unwinds now, exit 130, and nothing is left."""
+    work = tmp_path / 'work'
+    work.mkdir()
+    p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play',
+                          str(ROOT / 'bags' / 'random_teleop'), '--play-topics', '/cmd_vel',
+                          '--record', str(work / 'rec'), '--topics', '/cmd_vel'],
+                         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: any(work.glob('.rec.partial-*/rec/*.mcap')), 60, 'the recording')
+    time.sleep(1.0)
+    p.send_signal(signal.SIGINT)
+    time.sleep(0.01)
+    p.send_signal(signal.SIGINT)
+    _, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert 'Traceback' not in stderr
+    assert list(work.iterdir()) == []

@@ -141,8 +141,9 @@ def start_view(env, tmp_path, *args):
 @pytest.mark.ros
 def test_view_serves_the_selected_live_topics_with_schemas(ros, ros_env, tmp_path):
     """Only the ``--topics`` named are advertised, with ros2msg schemas; a subscription
-    delivers the published CDR, decodable to the values sent."""
-    view, port = start_view(ros_env, tmp_path, '--topics', '/op_cmd')
+    delivers the published CDR, decodable to the values sent.  The name is given relative, as
+    ``play`` takes it (review: a relative name served nothing)."""
+    view, port = start_view(ros_env, tmp_path, '--topics', 'op_cmd')
     try:
         pub = ros.node.create_publisher(Twist, '/op_cmd', COMMAND_QOS)
         other = ros.node.create_publisher(Twist, '/not_served', COMMAND_QOS)
@@ -241,3 +242,25 @@ def decode(type_name, data):
             return {k: as_dict(getattr(m, k)) for k in m.__dataclass_fields__}
         return list(m) if hasattr(m, 'tolist') else m
     return as_dict(ts.deserialize_cdr(data, type_name))
+
+
+def test_ctrl_c_while_view_starts_is_one_line(ros_env):
+    """Review finding: a Ctrl-C while the view's node was being made (rclpy's own handler shut
+    the context down under it) was an RCLError traceback, exit 1.  rclpy installs no handler
+    now, so the Ctrl-C is a KeyboardInterrupt: one line, exit 130."""
+    script = ('import sys\n'
+              'from rclpy.signals import get_current_signal_handlers_options\n'
+              'from vib_smoother_ros.nodes import view\n'
+              'def interrupted(self, *a, **k):  # the Ctrl-C, while the node is made\n'
+              '    print(get_current_signal_handlers_options(), file=sys.stderr)\n'
+              '    raise KeyboardInterrupt\n'
+              'view.ViewNode.__init__ = interrupted\n'
+              'from vib_smoother_ros.cli.main import main\n'
+              "sys.exit(main(['view', '--port', '0']))\n")
+    proc = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                          timeout=60, env=ros_env)
+    assert proc.returncode == 130, proc.stderr
+    assert 'Traceback' not in proc.stderr
+    first, last = proc.stderr.strip().splitlines()
+    assert first == 'SignalHandlerOptions.NO'
+    assert last.startswith('vib-smoother view: interrupted')

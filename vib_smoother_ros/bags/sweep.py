@@ -61,8 +61,14 @@ class Job:
     plant: str | None
 
 
-def bags_under(paths: Iterable[str | Path]) -> list[Path]:
-    """The bags named, a folder standing for the bags directly inside it (sorted).
+def _is_bag(path: Path) -> bool:
+    """A rosbag2 folder, or a single MCAP file (what ``replay`` reads)."""
+    return (path / 'metadata.yaml').is_file() or (path.is_file() and path.suffix == '.mcap')
+
+
+def bags_under(paths: Iterable[str | Path], skipped: list[Path] | None = None) -> list[Path]:
+    """The bags named, a folder standing for the bags directly inside it (sorted); what else
+    such a folder holds (not hidden) is appended to ``skipped``.
 
     Raises
     ------
@@ -71,14 +77,16 @@ def bags_under(paths: Iterable[str | Path]) -> list[Path]:
     """
     out: list[Path] = []
     for p in map(Path, paths):
-        if (p / 'metadata.yaml').is_file():
+        if _is_bag(p):
             out.append(p)
             continue
-        inner = sorted(q for q in p.iterdir() if (q / 'metadata.yaml').is_file()) if (
-            p.is_dir()) else []
+        entries = sorted(p.iterdir()) if p.is_dir() else []
+        inner = [q for q in entries if _is_bag(q)]
         if not inner:
-            raise BagError(f'{p}: not a bag (no metadata.yaml) nor a folder of bags')
+            raise BagError(f'{p}: not a bag (no metadata.yaml, not .mcap) nor a folder of bags')
         out += inner
+        if skipped is not None:
+            skipped += [q for q in entries if q not in inner and not q.name.startswith('.')]
     return out
 
 

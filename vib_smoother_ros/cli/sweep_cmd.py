@@ -109,7 +109,10 @@ def run_sweep(args: argparse.Namespace) -> None:
         raise CliError(f'--workers must be at least 1, got {args.workers}')
     grid = parse_grid(args.grid)
     names = [n for n, _ in grid]
-    bags = bags_under(args.bags)
+    skipped: list[Path] = []
+    bags = bags_under(args.bags, skipped)
+    for path in skipped:
+        print(f'vib-smoother sweep: warning: {path}: not a bag, skipped', file=sys.stderr)
     todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant)
     smoother_from_files(args.params)  # the files' own errors name the file
     for combo in {j.combo for j in todo}:  # bad names or values fail here, not in a worker

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import signal
 import sys
 from typing import TYPE_CHECKING, Any, Final
@@ -118,6 +119,28 @@ def load_node_parameters(node: Node, specs: Iterable[ParamSpec], argv: list[str]
     return values
 
 
+def message_class(type_name: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Name``.
+
+    Raises
+    ------
+    LookupError
+        For a name of another form or a type not installed here.
+    """
+    parts = type_name.split('/')
+    try:
+        if len(parts) != 3 or parts[1] != 'msg' or not parts[0] or not parts[2]:
+            raise ImportError(type_name)
+        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
+    except (ImportError, AttributeError):
+        raise LookupError(f'unknown message type {type_name}') from None
+
+
+def absolute_topic(topic: str) -> str:
+    """A topic name as bags store it and the graph lists it: absolute."""
+    return topic if topic.startswith('/') else '/' + topic
+
+
 def other_publishers(node: Node, topic: str) -> list[str]:
     """Fully qualified names of the other nodes publishing on ``topic`` (resolved name)."""
     mine = (node.get_name(), node.get_namespace())
@@ -231,5 +254,5 @@ def start_error(program: str, err: BaseException) -> int:
 
 
 __all__ = ['ANY_QOS', 'COMMAND_QOS', 'SENSOR_QOS', 'AdaptiveSubscription', 'ParamsFileError',
-           'descriptor', 'load_node_parameters', 'other_publishers', 'plain', 'spin',
-           'start_error', 'to_ros']
+           'absolute_topic', 'descriptor', 'load_node_parameters', 'message_class',
+           'other_publishers', 'plain', 'spin', 'start_error', 'to_ros']

@@ -11,13 +11,14 @@ silently:
 * the recorder's write count is checked against its receive count.
 
 SIGINT or SIGTERM stops the playback and closes the recording as a valid bag of everything
-received so far (``PlayResult.interrupted``); a second signal ends the process at once (130).
+received so far (``PlayResult.interrupted``); a second signal ends the run at once
+(KeyboardInterrupt: exit 130, the recording discarded).  A recorded topic whose publishers offer
+no QoS the recorder can match (a best-effort publisher) is not recorded silently: the run is not
+lossless.
 """
 
 from __future__ import annotations
 
-import importlib
-import os
 import shutil
 import signal
 import sys
@@ -44,24 +45,24 @@ from vib_smoother_ros.bags.io import (
     open_writer,
     staged,
 )
+from vib_smoother_ros.nodes.common import absolute_topic, message_class
 
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 DISCOVERY_TIMEOUT_S = 10.0
 DRAIN_S = 1.0
 
 
-def _absolute(topic: str) -> str:
-    """Topic names as the bag stores them: absolute."""
-    return topic if topic.startswith('/') else '/' + topic
-
-
 def ros_type(name: str) -> Any:
-    """The rclpy message class for ``pkg/msg/Type``."""
-    pkg, _, cls = name.split('/')
+    """The rclpy message class for ``pkg/msg/Type`` (BagError naming an unknown one)."""
     try:
-        return getattr(importlib.import_module(f'{pkg}.msg'), cls)
-    except (ImportError, AttributeError):
-        raise BagError(f'unknown message type {name}') from None
+        return message_class(name)
+    except LookupError as err:
+        raise BagError(str(err)) from None
+
+
+def mcap_copy(record: str | Path) -> Path:
+    """The single-file copy of a recording: ``OUT_BAG.mcap`` beside the folder ``OUT_BAG``."""
+    return Path(f'{record}.mcap')
 
 
 @dataclass(slots=True)
@@ -71,6 +72,7 @@ class PlayResult:
     published: dict[str, int] = field(default_factory=dict)
     echoed: dict[str, int] = field(default_factory=dict)
     recorded: dict[str, int] = field(default_factory=dict)
+    unmatched: set[str] = field(default_factory=set)  # recorded topics no publisher could serve
     lost: int = 0
     written: int = 0
     seconds: float = 0.0
@@ -80,7 +82,8 @@ class PlayResult:
     def lossless(self) -> bool:
         """Every published message came back, nothing was reported lost, all were written."""
         return (all(self.echoed.get(t, 0) == n for t, n in self.published.items())
-                and self.lost == 0 and self.written == sum(self.recorded.values()))
+                and self.lost == 0 and self.written == sum(self.recorded.values())
+                and not self.unmatched)
 
     def describe(self) -> str:
         """One line of counts."""
@@ -88,8 +91,10 @@ class PlayResult:
         rec = ', '.join(f'{t} {n}' for t, n in self.recorded.items()) or 'nothing'
         verdict = ('interrupted' if self.interrupted else
                    'lossless' if self.lossless else 'LOSS DETECTED')
+        unmatched = (f'; incompatible QoS, not recorded: {", ".join(sorted(self.unmatched))}'
+                     if self.unmatched else '')
         return (f'played (published/echoed) {pub}; recorded {rec}; lost {self.lost}; written '
-                f'{self.written}; {self.seconds:.1f} s; {verdict}')
+                f'{self.written}{unmatched}; {self.seconds:.1f} s; {verdict}')
 
 
 class _Player(Node):
@@ -113,8 +118,12 @@ class _Player(Node):
 
         def lost(info: Any) -> None:
             self.result.lost += int(info.total_count_change)
+
+        def unmatched(_info: Any) -> None:
+            self.result.unmatched.add(topic)
         self.create_subscription(ros_type(type_name), topic, keep, KEEP_ALL, raw=True,
-                                 event_callbacks=SubscriptionEventCallbacks(message_lost=lost))
+                                 event_callbacks=SubscriptionEventCallbacks(
+                                     message_lost=lost, incompatible_qos=unmatched))
 
 
 def _spin_until(executor: SingleThreadedExecutor, deadline: float, stop: list[int]) -> None:
@@ -135,27 +144,32 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
         recording that may not be written.
     """
     types = bag_topics(bag)
-    wanted = [_absolute(t) for t in play_topics] if play_topics is not None else list(types)
+    wanted = ([absolute_topic(t) for t in play_topics] if play_topics is not None
+              else list(types))
     missing = [t for t in wanted if t not in types]
     if missing or not wanted:
         raise BagError(f'{bag}: nothing to play' if not wanted else
                        f'{bag}: missing topic(s) {", ".join(missing)}')
-    record_topics = [_absolute(t) for t in record_topics or []]
+    record_topics = [absolute_topic(t) for t in record_topics or []]
     if record is not None:  # refuse early: the bag and its single-file copy
         check_output(record, overwrite=overwrite, inputs=[bag])
-        check_output(Path(record).with_suffix('.mcap'), overwrite=overwrite, kind='file')
-    remap = {_absolute(k): _absolute(v) for k, v in (remap or {}).items()}
+        check_output(mcap_copy(record), overwrite=overwrite, inputs=[bag], kind='file')
+    remap = {absolute_topic(k): absolute_topic(v) for k, v in (remap or {}).items()}
+    outs = [remap.get(t, t) for t in wanted]
+    doubled = sorted({t for t in outs if outs.count(t) > 1})
+    if doubled:  # two streams on one name: neither could be counted (nor typed) apart
+        raise BagError(f'--remap: {", ".join(doubled)} would carry two played topics; remap one '
+                       'of them elsewhere, or leave it out with --play-topics')
     result = PlayResult()
     stop: list[int] = []
 
     def on_signal(sig: int, _frame: Any) -> None:
         stop.append(sig)
-        if len(stop) > 1:
-            print('play: second signal: exiting now', file=sys.stderr)
-            os._exit(130)
+        if len(stop) > 1:  # unwinds through the writer: its staging folder goes
+            raise KeyboardInterrupt
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
+    rclpy.init(args=[], context=ctx, domain_id=domain_id)  # not sys.argv: --remap A:=B is ours
     try:
         with ExitStack() as stack:
             writer = (stack.enter_context(open_writer(record, overwrite=overwrite,
@@ -194,7 +208,7 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
             result.seconds = time.monotonic() - start
             result.interrupted = bool(stop)
         if record is not None:
-            _copy_mcap(Path(record), overwrite=overwrite)
+            _copy_mcap(Path(record), overwrite=overwrite, inputs=[bag])
     finally:
         ctx.try_shutdown()
         for s, handler in previous.items():
@@ -227,7 +241,7 @@ def _wait_for_graph(node: _Player, executor: SingleThreadedExecutor, pubs: dict[
     deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
     subs = [s for s in node.subscriptions if s.topic_name in set(record_topics)]
     while time.monotonic() < deadline and not stop and not all(
-            s.get_publisher_count() > 0 for s in subs):
+            s.get_publisher_count() > 0 or s.topic_name in node.result.unmatched for s in subs):
         executor.spin_once(timeout_sec=0.05)
 
 
@@ -240,9 +254,10 @@ def _drain(executor: SingleThreadedExecutor, result: PlayResult, stop: list[int]
         executor.spin_once(timeout_sec=0.01)
 
 
-def _copy_mcap(bag_dir: Path, *, overwrite: bool) -> None:
-    """Also leave ``<bag_dir>.mcap``, a single MCAP file for Foxglove and mcap tools."""
+def _copy_mcap(bag_dir: Path, *, overwrite: bool, inputs: list[str | Path]) -> None:
+    """Also leave ``<bag_dir>.mcap`` (:func:`mcap_copy`), one MCAP file for Foxglove and mcap
+    tools."""
     files = sorted(bag_dir.glob('*.mcap'))
     if files:
-        with staged(bag_dir.with_suffix('.mcap'), overwrite=overwrite) as tmp:
+        with staged(mcap_copy(bag_dir), overwrite=overwrite, inputs=inputs) as tmp:
             shutil.copyfile(files[0], tmp)

@@ -13,7 +13,6 @@ depends on it).  Messages are forwarded only while a client is subscribed to the
 
 from __future__ import annotations
 
-import importlib
 import sys
 import time
 from pathlib import Path
@@ -21,9 +20,10 @@ from typing import TYPE_CHECKING, Any
 
 import rclpy
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rosbags.typesys import Stores, get_typestore
 
-from vib_smoother_ros.nodes.common import ANY_QOS, spin
+from vib_smoother_ros.nodes.common import ANY_QOS, absolute_topic, message_class, spin
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -46,18 +46,12 @@ def ros2msg_schema(type_name: str) -> bytes:
     return text.encode()
 
 
-def message_class(type_name: str) -> Any:
-    """The rclpy message class of ``pkg/msg/Name`` (ImportError/AttributeError if absent)."""
-    package, _, name = type_name.rpartition('/')
-    return getattr(importlib.import_module(package.replace('/', '.')), name)
-
-
 class ViewNode(Node):
     """Bridges the selected live topics onto foxglove-sdk channels."""
 
     def __init__(self, topics: Sequence[str] = ()) -> None:
         super().__init__('vib_smoother_view')
-        self.wanted = set(topics)
+        self.wanted = {absolute_topic(t) for t in topics}  # the graph lists absolute names
         self.bridged: dict[str, tuple[Any, Any]] = {}  # topic -> (subscription, channel)
         self.refused: set[str] = set()
         self.create_timer(DISCOVERY_PERIOD_S, self.discover)
@@ -77,7 +71,7 @@ class ViewNode(Node):
                 schema = foxglove.Schema(name=type_name, encoding='ros2msg',
                                          data=ros2msg_schema(type_name))
                 cls = message_class(type_name)
-            except (KeyError, ImportError, AttributeError):
+            except LookupError:  # (a KeyError from the schema's typestore too)
                 self.refused.add(topic)
                 self.get_logger().warning(f'{topic}: type {type_name} is unknown here; '
                                           'not served')
@@ -113,5 +107,11 @@ def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> int:
         return 2
     print(f'view: serving ws://{host}:{server.port} (in Foxglove: open connection, Foxglove '
           f'WebSocket; layout {layout_path()})', flush=True)
-    rclpy.init()
-    return spin(ViewNode(topics), on_exit=server.stop)
+    try:  # a Ctrl-C before spin takes the signals is the command line's (exit 130, one line)
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+        node = ViewNode(topics)
+    except BaseException:
+        server.stop()
+        rclpy.try_shutdown()
+        raise
+    return spin(node, on_exit=server.stop)
