@@ -2,8 +2,10 @@
 offline throughput.  Writes bench/results.md and bench/results.json.  ``--quick`` (CI) runs each
 part once on small inputs so that a broken benchmark fails CI.
 
-Timings are medians over interleaved repetitions: the machine is shared and noisy, so absolute
-figures vary from run to run; the ratios of paired runs are what to read.
+The engine's tick cost (against its baseline) and the sweep's executors are medians over
+interleaved repetitions; the offline speeds, identify and the long bags are single runs.  The
+machine is shared and noisy, so absolute figures vary from run to run; the ratios of paired runs
+are what to read.
 """
 
 from __future__ import annotations
@@ -32,12 +34,14 @@ def _config(length_m: float, rate_hz: float) -> SmootherConfig:
 
 
 class DenseScatter:
-    """Baseline: the obvious scatter, every tap added into a ring for every changed input."""
+    """Baseline: the obvious scatter, every tap added into a ring for every changed input, and
+    the shaped command the running sum of what falls due (as the engine keeps it)."""
 
     def __init__(self, taps: np.ndarray, axes: int) -> None:
         self.taps = taps
         self.ring = np.zeros((axes, 2 * taps.size))
         self.u = np.zeros(axes)
+        self.y = np.zeros(axes)
         self.t = 0
 
     def tick(self, u: np.ndarray) -> np.ndarray:
@@ -47,13 +51,13 @@ class DenseScatter:
         self.u = u.copy()
         for a in np.flatnonzero(d):
             self.ring[a, k:k + n] += d[a] * self.taps
-        out = self.ring[:, k].copy()
+        self.y += self.ring[:, k]
         self.ring[:, k] = 0.0
         if k == n - 1:  # fold the second half back
             self.ring[:, :n] += self.ring[:, n:]
             self.ring[:, n:] = 0.0
         self.t += 1
-        return out
+        return self.y.copy()
 
 
 def tick_cost(length_m: float, rate_hz: float, ticks: int, reps: int) -> dict[str, float]:
