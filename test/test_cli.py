@@ -59,6 +59,27 @@ def read_csv(path):
     return np.genfromtxt(path, delimiter=',', names=True)
 
 
+def test_output_piped_into_head_ends_quietly():
+    """Review finding: a reader that stops early (``| head``) made a long --json output end
+    with ``error: [Errno 32] Broken pipe``, exit 2: BrokenPipeError is an OSError, a user
+    error, and was caught as one.  It ends quietly, exit 0, as Unix tools do."""
+    proc = subprocess.Popen([str(Path(sys.executable).parent / 'vib-smoother'), 'design',
+                             'two-piece', '--frequency', '0.02', '--rate', '1000', '--json'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.read(100)
+    proc.stdout.close()
+    assert proc.wait(timeout=60) == 0
+    assert proc.stderr.read() == b''
+
+
+def test_sensitivity_says_how_to_get_a_band_above_the_design_points_v():
+    """Review finding: the default three-hump EI (5.02 % at its design point, equiripple) could
+    not be analysed at the default level 5 %, and the error did not say what to do."""
+    one_line_error(run('sensitivity', 'three-hump-ei', '--frequency', '1', check=False),
+                   'above the level 0.05', '--level')
+    assert run('sensitivity', 'three-hump-ei', '--frequency', '1', '--level', '0.06').returncode == 0
+
+
 def test_version():
     """--version prints the package version and exits 0."""
     assert run_process('--version').stdout.startswith('vib-smoother ')

@@ -346,3 +346,27 @@ def test_mzv_matches_klippers_numbers(z, amps, t_d):
 def test_continuous_zero_at_design_for_any_frequency_and_damping(name, f, z):
     """Continuous V at the design point < 1e-9 over f in [0.05, 20] Hz and zeta in [0, 0.3]."""
     assert v_at(d.design(name, frequency_hz=f, damping_ratio=z), 1.0) < 1e-9
+
+
+def test_three_piece_says_where_its_vtol_ends():
+    """Review finding: above vtol ~0.22 the three-piece failed with internal messages ("box
+    duration must be positive", a raw solver message) and, damped, advised a higher vtol, which
+    fails too.  The solution exists up to THREE_PIECE_MAX_VTOL, and the error says so."""
+    assert d.three_piece(frequency_hz=1.0, v_tol=0.21).notes['P'] > 5.0  # a box of T/P, shrinking
+    for v_tol in (d.THREE_PIECE_MAX_VTOL + 0.003, 0.25, 0.3, 0.4):
+        with pytest.raises(ShaperDesignError, match=r'exists up to vtol ~0\.217'):
+            d.three_piece(frequency_hz=1.0, v_tol=v_tol)
+    with pytest.raises(ShaperDesignError, match='exists up to vtol'):
+        d.three_piece(frequency_hz=1.0, v_tol=0.3, damping_ratio=0.01)
+    with pytest.raises(ShaperDesignError) as err:
+        d.three_piece(frequency_hz=1.0, damping_ratio=0.35)
+    assert 'higher vtol' not in str(err.value)
+
+
+def test_a_damped_ei_off_the_fits_vtol_names_what_to_change():
+    """Review finding: a damped EI at vtol 0.001 failed with "the reference fit has no bounded
+    band at this damping", naming neither the shaper nor what to change."""
+    with pytest.raises(ShaperDesignError,
+                       match=r'ei at damping 0\.02 and vtol 0\.001: .* use vtol 0\.05'):
+        d.ei(frequency_hz=1.0, damping_ratio=0.02, v_tol=0.001)
+    assert d.ei(frequency_hz=1.0, damping_ratio=0.02).damping_ratio == 0.02  # at 5 % it designs

@@ -122,3 +122,13 @@ def test_long_kernels_are_convolved_by_fft_to_the_direct_taps(monkeypatch):
     assert fast.size == direct.size == 40001
     assert np.abs(fast - direct).max() <= 1e-14 * direct.max()
     assert math.fsum(fast) == 1.0
+
+
+def test_taps_by_fft_are_never_negative():
+    """Review finding: a 0.01 Hz ZVD at 1 kHz (by FFT) had 3020 taps at about -3e-17, where
+    docs/theory.md 1.1 says h >= 0: the transforms' rounding where the product is zero.  Taps
+    of non-negative factors stay non-negative, and still sum to one exactly."""
+    for kernel in (d.design('zvd', frequency_hz=0.01), d.design('two-piece', frequency_hz=0.01)):
+        taps = fir_taps(kernel, 1000.0)
+        assert taps.min() >= 0.0
+        assert math.fsum(taps) == 1.0

@@ -85,8 +85,8 @@ def run_sensitivity(args: argparse.Namespace) -> None:
     kernel = kernel_from_args(args)
     try:
         band = insensitivity_band(kernel, level=args.level, max_ratio=args.max_ratio)
-    except ValueError as err:
-        raise CliError(str(err)) from None
+    except ValueError as err:  # e.g. an equiripple EI at 5.02 % against the default 5 %
+        raise CliError(f'{err}: no band to give at that level; raise it with --level') from None
     ratios = np.linspace(0.0, args.max_ratio, 501)[1:]
     curve = sensitivity_curve(kernel, ratios)
     if args.plot:

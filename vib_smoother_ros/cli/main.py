@@ -8,6 +8,7 @@ else is a bug and keeps its traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from importlib.metadata import PackageNotFoundError, version
 from typing import NoReturn
@@ -72,18 +73,26 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.func(args)
+    except BrokenPipeError:  # e.g. piped into head (an OSError: before the user errors)
+        _quiet_stdout()
+        return 0
     except USER_ERRORS as err:
         print(f'vib-smoother {args.command}: error: {err}'.splitlines()[0], file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return _interrupted(args.command)
-    except BrokenPipeError:  # e.g. piped into head
-        return 0
     except Exception as err:
         if _from_interrupt(err):  # numba re-raises an interrupt in its loader as SystemError
             return _interrupted(args.command)
         raise
     return 0
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at devnull: the reader went away, and the interpreter's flush at exit
+    would fail again (Python's documented recipe for SIGPIPE)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 def _from_interrupt(err: BaseException) -> bool:

@@ -271,7 +271,13 @@ def _ei_kernel(name: str, frequency_hz: float, damping_ratio: float, v_tol: floa
     if closed and amplitudes is not None:
         times = tuple(0.5 * t1 * i for i in range(len(amplitudes)))
     else:
-        amplitudes, unit_times = ei_family_design(name, v_tol, damping_ratio)
+        try:
+            amplitudes, unit_times = ei_family_design(name, v_tol, damping_ratio)
+        except ShaperDesignError as err:
+            raise ShaperDesignError(
+                f'{name} at damping {damping_ratio:g} and vtol {v_tol:g}: {err} (a damped EI '
+                'pins the band of the reference fit, made for vtol 0.05; use vtol 0.05, or '
+                'damping 0)') from None
         times = tuple(x / frequency_hz for x in unit_times)
     imp = Impulses(times, amplitudes, _pole(frequency_hz, damping_ratio))
     return Kernel(name, (imp,), frequency_hz, damping_ratio, {'v_tol': v_tol})
@@ -281,7 +287,8 @@ def ei(*, frequency_hz: float, damping_ratio: float = 0.0, v_tol: float = 0.05) 
     r"""Extra-insensitive shaper: three impulses with :math:`V = V_{tol}` at the design point.
 
     Undamped, :math:`A = [(1+V)/4, (1-V)/2, (1+V)/4]` at :math:`[0, T/2, T]` ([1]_ Eq. 2.52).
-    Damped (up to :math:`\zeta = 0.4`): the band-pinned equiripple design from Singhose's fit
+    Damped (up to :math:`\zeta = 0.4` at :math:`V_{tol} = 5\,\%`; the fit has no band for most
+    other Vtol): the band-pinned equiripple design from Singhose's fit
     ([1]_ Eqs. 2.49-2.51; :func:`ei_family_design`).
     """
     v = v_tol
@@ -426,17 +433,27 @@ def three_piece_multipliers(v_tol: float, damping_ratio: float) -> tuple[float, 
     Raises
     ------
     ShaperDesignError
-        Above the damping where a solution stops existing (about 0.13 at 5 %), saying so.
+        Above the damping where a solution stops existing (about 0.30 at 5 %), saying so.
     """
     try:
         return _three_piece_solve(v_tol, damping_ratio)
     except (ShaperDesignError, ValueError):
-        if damping_ratio == 0.0:
-            raise
+        try:
+            _three_piece_solve(v_tol, 0.0)
+        except (ShaperDesignError, ValueError):
+            raise ShaperDesignError(
+                f'three-piece has no solution at vtol {v_tol:g}: it exists up to vtol '
+                f'~{THREE_PIECE_MAX_VTOL:g} (its first box shrinks to nothing toward it); use '
+                'two-piece or a lower vtol') from None
         limit = three_piece_max_damping(v_tol)
         raise ShaperDesignError(
             f'three-piece has no solution above damping ~{limit:.2f} at vtol {v_tol:g} (asked '
-            f'{damping_ratio:g}): use two-piece, or a lower damping or a higher vtol') from None
+            f'{damping_ratio:g}): use two-piece, or a lower damping') from None
+
+
+THREE_PIECE_MAX_VTOL: Final = 0.217
+"""Above about this vtol the undamped three-piece has no solution: its first box shrinks toward
+nothing (P = 7.0, a box of T/7, at vtol 0.21; none from 0.2173 on, by bisection on 2026-12-21)."""
 
 
 def _three_piece_kernel(p: float, r: float, z: float) -> Kernel:

@@ -180,7 +180,10 @@ def fir_taps(kernel: Kernel, rate_hz: float) -> FloatArray:
     for f in kernel.factors:
         factor = discretize_factor(f, rate_hz).taps
         if taps.size * factor.size > DIRECT_PRODUCTS:  # a long kernel at a high rate
+            positive = taps.min() >= 0.0 and factor.min() >= 0.0  # (a lead's taps are not)
             taps = fft_convolve(taps, factor)
+            if positive:  # the transforms' rounding leaves -1e-17 where the product is 0
+                taps = np.maximum(taps, 0.0)
         else:
             taps = np.convolve(taps, factor)
     return normalise_exactly(taps)
