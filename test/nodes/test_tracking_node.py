@@ -29,6 +29,7 @@ def values(diag, suffix):
 
 
 @pytest.mark.ros
+@pytest.mark.serial  # real time: it timed out once beside the parallel suite, never alone
 def test_live_tracking_converges_within_three_periods_and_retunes(ros, procs):
     """The node is told 10 m; the plant hangs 4 m.  After one move with ZV, the estimate in
     diagnostics (measured_frequency_hz, accepted) is within 1 % of the plant's mode within
