@@ -276,19 +276,26 @@ def test_a_record_topic_no_publisher_can_serve_is_not_lossless(ros, ros_env, tmp
 @pytest.mark.ros
 def test_a_second_ctrl_c_ends_at_once_and_leaves_nothing(ros_env, tmp_path):
     """Review finding: the second signal's os._exit left the staging folder (and a 0-byte MCAP)
-    behind; it unwinds now, exit 130, and nothing is left."""
+    behind.  It unwinds now: exit 130, no recording and no staging folder.  (The two signals
+    come from inside the playback, 50 ms apart, so that both land while it plays.)"""
     work = tmp_path / 'work'
     work.mkdir()
-    p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play',
-                          str(ROOT / 'bags' / 'random_teleop'), '--play-topics', '/cmd_vel',
-                          '--record', str(work / 'rec'), '--topics', '/cmd_vel'],
-                         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    wait_for(lambda: any(work.glob('.rec.partial-*/rec/*.mcap')), 60, 'the recording')
-    time.sleep(1.0)
-    p.send_signal(signal.SIGINT)
-    time.sleep(0.01)
-    p.send_signal(signal.SIGINT)
-    _, stderr = p.communicate(timeout=60)
-    assert p.returncode == 130, stderr
-    assert 'Traceback' not in stderr
+    script = ('import os, signal, sys, time\n'
+              'from vib_smoother_ros.nodes import player\n'
+              'real = player.iter_messages\n'
+              'def interrupting(*args, **kwargs):\n'
+              '    for i, m in enumerate(real(*args, **kwargs)):\n'
+              '        if i == 20:\n'
+              '            for _ in range(2):\n'
+              '                os.kill(os.getpid(), signal.SIGINT)\n'
+              '                time.sleep(0.05)\n'
+              '        yield m\n'
+              'player.iter_messages = interrupting\n'
+              'from vib_smoother_ros.cli.main import main\n'
+              f"sys.exit(main(['play', {str(ROOT / 'bags' / 'random_teleop')!r}, '--play-topics', "
+              f"'/cmd_vel', '--record', {str(work / 'rec')!r}, '--topics', '/cmd_vel']))\n")
+    proc = subprocess.run([sys.executable, '-c', script], env=ros_env, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 130, proc.stderr
+    assert 'Traceback' not in proc.stderr
     assert list(work.iterdir()) == []

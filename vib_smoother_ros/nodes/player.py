@@ -12,9 +12,9 @@ silently:
 
 SIGINT or SIGTERM stops the playback and closes the recording as a valid bag of everything
 received so far (``PlayResult.interrupted``); a second signal ends the run at once
-(KeyboardInterrupt: exit 130, the recording discarded).  A recorded topic whose publishers offer
-no QoS the recorder can match (a best-effort publisher) is not recorded silently: the run is not
-lossless.
+(KeyboardInterrupt: exit 130; a recording not yet closed is discarded with its staging folder).
+A recorded topic whose publishers offer no QoS the recorder can match (a best-effort publisher)
+is not recorded silently: the run is not lossless.
 """
 
 from __future__ import annotations
