@@ -26,7 +26,8 @@ def test_bench_quick_runs_every_part(tmp_path, domain):
                  'stop_prediction', 'reliability', 'identify_speed', 'tracking', 'commissioned',
                  'long_bags', 'sweep'):
         assert res[part]
-    assert all(r['identical'] for r in res['sweep'])  # every executor, the same figures
+    assert res['sweep']['rows']
+    assert all(r['identical'] for r in res['sweep']['rows'])  # every executor, the same figures
     assert all(abs(r['command_error_mm']) < 1e-6 for r in res['stop_prediction'])
     assert res['reliability']['clock_jump']['stopped']
     assert all(math.isfinite(c['engine_us']) for c in res['tick_cost'])

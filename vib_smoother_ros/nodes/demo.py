@@ -29,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[2]
 RECORD = ['/cmd_vel', '/shaped/cmd_vel_smoothed', '/shaped/joint_states', '/shaped/payload_pose',
           '/shaped/stop_distance', '/raw/cmd_vel_smoothed', '/raw/joint_states', '/diagnostics']
 VIEW_START_S = 20.0  # the view's import and bind, on a loaded machine
+NODES_START_S = 60.0  # the four nodes the demo starts, on a loaded machine (play's 10 s was too
+# short once beside two busy processes on two cores)
 LATE_LIMIT = 0.01  # more late ticks than this share is degraded timing
 
 
@@ -93,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'demo: playing {args.bag} live through smoother+plant (/shaped) and limits-only '
               f'(/raw), recording to {out / "demo"} ...', flush=True)
         result = play(args.bag, record=out / 'demo', record_topics=RECORD,
-                      play_topics=['/cmd_vel'], overwrite=args.overwrite)
+                      play_topics=['/cmd_vel'], overwrite=args.overwrite,
+                      discovery_timeout_s=NODES_START_S)
         print(f'demo: {result.describe()}')
         if result.interrupted:
             return 130

@@ -134,8 +134,10 @@ def _spin_until(executor: SingleThreadedExecutor, deadline: float, stop: list[in
 def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
          record: str | Path | None = None, record_topics: list[str] | None = None,
          play_topics: list[str] | None = None, remap: dict[str, str] | None = None,
-         domain_id: int | None = None, overwrite: bool = False) -> PlayResult:
-    """Publish ``bag`` live; record ``record_topics`` to ``record`` (a new bag).
+         domain_id: int | None = None, overwrite: bool = False,
+         discovery_timeout_s: float = DISCOVERY_TIMEOUT_S) -> PlayResult:
+    """Publish ``bag`` live; record ``record_topics`` to ``record`` (a new bag), waiting up to
+    ``discovery_timeout_s`` for them to appear.
 
     Raises
     ------
@@ -190,7 +192,7 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
                 node.echo(out, cls)
                 result.published[out] = 0
             clock_pub = node.create_publisher(Clock, '/clock', 10) if clock else None
-            _wait_for_graph(node, executor, pubs, record_topics, stop)
+            _wait_for_graph(node, executor, pubs, record_topics, stop, discovery_timeout_s)
             start = time.monotonic()
             t0: int | None = None
             for m in iter_messages(bag, wanted):
@@ -217,9 +219,10 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
 
 
 def _wait_for_graph(node: _Player, executor: SingleThreadedExecutor, pubs: dict[str, Any],
-                    record_topics: list[str], stop: list[int]) -> None:
-    """Wait (with a timeout) until recorded topics exist and played ones have a subscriber."""
-    deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+                    record_topics: list[str], stop: list[int], timeout_s: float) -> None:
+    """Wait (``timeout_s`` at most) until recorded topics exist and played ones have a
+    subscriber."""
+    deadline = time.monotonic() + timeout_s
     pending = set(record_topics)
     while time.monotonic() < deadline and not stop:
         types = dict(node.get_topic_names_and_types())
