@@ -9,20 +9,21 @@ import importlib
 import sys
 
 
-def _run(module: str, script: str) -> int:
+def _run(name: str) -> int:
+    """Import and run the node module ``name``, which is also its console script's name."""
     try:
-        main = importlib.import_module(f'vib_smoother_ros.nodes.{module}').main
+        main = importlib.import_module(f'vib_smoother_ros.nodes.{name}').main
     except KeyboardInterrupt:
-        print(f'{script}: interrupted', file=sys.stderr)
+        print(f'{name}: interrupted', file=sys.stderr)
         return 130
     return main()
 
 
 def smoother() -> int:
     """Console script ``smoother_node``."""
-    return _run('smoother_node', 'smoother_node')
+    return _run('smoother_node')
 
 
 def plant() -> int:
     """Console script ``plant_node``."""
-    return _run('plant_node', 'plant_node')
+    return _run('plant_node')

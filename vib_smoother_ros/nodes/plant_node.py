@@ -103,9 +103,7 @@ class PlantNode(LifecycleNode):
                                                      overrides=overrides)
         entry = plant_def(settings.model)
         plant_specs = [dataclasses.replace(s, read_only=True) for s in entry.specs()]
-        values = load_node_parameters(
-            self, (*PLANT_NODE_SPECS, *plant_specs), args,
-            extra_known={s.name for e in map(plant_def, [settings.model]) for s in e.specs()})
+        values = load_node_parameters(self, (*PLANT_NODE_SPECS, *plant_specs), args)
         self._settings = build(PlantNodeSettings, {k: v for k, v in values.items()
                                                    if k in PLANT_NODE_NAMES}, what='plant')
         self._plant = make_plant(settings.model, {k: v for k, v in values.items()
