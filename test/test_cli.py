@@ -289,6 +289,47 @@ def test_filter_params_gives_the_replays_samples(tmp_path, config):
     np.testing.assert_allclose(filt['linearx'][:n], [v for _, v in rep[:n]], atol=1e-9)
 
 
+def test_filter_options_override_only_what_they_name(tmp_path):
+    """filter --params FILE with a shaper or a cable length keeps the file's damping, vtol,
+    derivatives and rigging offset: options not given take nothing from their defaults (they
+    used to reset the file's damping to 0, vtol to 0.05 and the offset to 0)."""
+    import argparse
+
+    from vib_smoother_ros.cli.filter_cmd import config_from_args, register
+
+    params = tmp_path / 'p.yaml'
+    params.write_text('smoother:\n  ros__parameters:\n    shaper: ei\n    damping_ratio: 0.1\n'
+                      '    vtol: 0.1\n    rigging_offset_m: 2.0\n    derivatives: 2\n')
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    common = ['--params', str(params), '--input', 'in.csv', '--output', 'out.csv']
+    for extra, changed in ((['zv'], {'shaper': 'zv'}),
+                           (['--cable-length', '5'], {'cable_length_m': 5.0}),
+                           (['zv', '--damping', '0.2'], {'shaper': 'zv', 'damping_ratio': 0.2})):
+        cfg = config_from_args(parser.parse_args(['filter', *extra, *common]), ('linear.x',))
+        expected = {'shaper': 'ei', 'damping_ratio': 0.1, 'vtol': 0.1, 'rigging_offset_m': 2.0,
+                    'derivatives': 2, 'cable_length_m': 5.0} | changed
+        assert {k: getattr(cfg, k) for k in expected} == expected, extra
+
+
+@pytest.mark.parametrize(('args', 'words'), [
+    (['--frequency', '1', '--damping', '0.97'], ['--damping', '0.95']),
+    (['--frequency', '1', '--vtol', '0'], ['--vtol', '0.001']),
+    (['--frequency', '1', '--derivatives', '9'], ['--derivatives']),
+    (['--cable-length', '5', '--rigging-offset', '-1'], ['--rigging-offset']),
+    (['--frequency', '1', '--rate', '2000'], ['--rate', '1000']),
+    (['--frequency', '90', '--rate', '100'], ['--rate', 'samples per period']),
+])
+def test_design_refuses_what_the_node_refuses(args, words):
+    """design takes its options in the ranges of the smoother parameters they stand for, and
+    a rate that fits the design as the node requires: one line, exit 2 (a 90 Hz shaper at
+    100 Hz used to print two taps, and damping 0.97 a design the node refuses)."""
+    proc = cli('design', 'zv', *args)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert all(w in proc.stderr for w in words), proc.stderr
+
+
 @pytest.mark.parametrize(('content', 'words'), [
     ('x,y\n1,2\n', ['"t"', ':1']),
     ('t,linear.q\n0,1\n', ['columns']),

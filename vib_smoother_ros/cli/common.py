@@ -8,11 +8,11 @@ import shutil
 import sys
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
 
 from vib_smoother_ros.engine.config import BY_NAME
 from vib_smoother_ros.params import ParamError
-from vib_smoother_ros.shaping.designs import DERIVATIVES, SHAPER_NAMES, design
+from vib_smoother_ros.shaping.designs import SHAPER_NAMES, design
 from vib_smoother_ros.shaping.tuning import pendulum_hz
 from vib_smoother_ros.types import MAX_GAP_S
 
@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     import argparse
     from collections.abc import Callable, Iterable, Iterator
 
+    from vib_smoother_ros.params import Value
     from vib_smoother_ros.shaping.kernels import Kernel
 
 
@@ -27,9 +28,15 @@ class CliError(Exception):
     """A user error: printed as one line, exit code 2."""
 
 
+# the design options and the smoother parameters they stand for (their defaults and ranges)
+DESIGN_OPTIONS: Final = {'rigging_offset': 'rigging_offset_m', 'damping': 'damping_ratio',
+                         'vtol': 'vtol', 'derivatives': 'derivatives'}
+
+
 def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
-                         required: bool = True) -> None:
-    """Options that name a design point: shaper, frequency or cable length, damping, vtol."""
+                         required: bool = True, params: bool = False) -> None:
+    """Options that name a design point: shaper, frequency or cable length, damping, vtol
+    (``params``: their defaults are a params file's)."""
     if shaper:
         p.add_argument('shaper', nargs=None if required else '?',
                        help='one of: ' + ' '.join(SHAPER_NAMES))
@@ -37,46 +44,77 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
     src.add_argument('--frequency', type=float, metavar='HZ', help='design frequency [Hz]')
     src.add_argument('--cable-length', type=float, metavar='M',
                      help='pendulum cable length [m]; frequency = sqrt(g/(L+offset))/(2 pi)')
-    p.add_argument('--rigging-offset', type=float, default=0.0, metavar='M',
-                   help='added to the cable length [m] (hook and rigging), default 0')
-    p.add_argument('--damping', type=float, default=0.0, metavar='Z',
-                   help='design damping ratio, 0 <= Z < 1 (default 0)')
-    p.add_argument('--vtol', type=float, default=0.05, metavar='V',
-                   help='tolerable vibration for EI-type and three-piece designs (default 0.05)')
-    p.add_argument('--derivatives', type=int, default=1, metavar='N',
-                   help=f'two-piece family order {DERIVATIVES[0]}-{DERIVATIVES[1]}: 1 two-piece, '
-                   '2 s2D, 3 s3D (default 1)')
+    for option, metavar, kind, what in (
+            ('rigging_offset', 'M', float, 'added to the cable length [m] (hook and rigging)'),
+            ('damping', 'Z', float, 'design damping ratio'),
+            ('vtol', 'V', float, 'tolerable vibration for EI-type and three-piece designs'),
+            ('derivatives', 'N', int, 'two-piece family order: 1 two-piece, 2 s2D, 3 s3D')):
+        spec = BY_NAME[DESIGN_OPTIONS[option]]
+        p.add_argument('--' + option.replace('_', '-'), type=kind, metavar=metavar,
+                       help=f'{what}, {spec.lo:g} to {spec.hi:g} (default: '
+                       f'{"the params, else " if params else ""}{spec.default:g})')
 
 
-def design_frequency_hz(args: argparse.Namespace) -> float:
-    """The design frequency from ``--frequency`` or ``--cable-length`` [Hz], each option inside
-    the range of the smoother parameter it stands for (``frequency_hz``, ``cable_length_m``,
-    ``rigging_offset_m``)."""
+def design_values(args: argparse.Namespace) -> dict[str, object]:
+    """The smoother parameters the design options on the command line give, each checked
+    against the range of the parameter it stands for; ``--frequency`` or ``--cable-length``
+    also choose the tuning (``frequency`` or ``pendulum``)."""
+    values: dict[str, object] = {}
+    for option, name in DESIGN_OPTIONS.items():
+        value = getattr(args, option)
+        if value is not None:
+            values[name] = _as_param(value, name, '--' + option.replace('_', '-'))
     if args.frequency is not None:
-        return _as_param(args.frequency, 'frequency_hz', '--frequency')
-    return pendulum_hz(length_m=_as_param(args.cable_length, 'cable_length_m', '--cable-length'),
-                       rigging_offset_m=_as_param(args.rigging_offset, 'rigging_offset_m',
-                                                  '--rigging-offset'))
+        values.update(tuning='frequency',
+                      frequency_hz=_as_param(args.frequency, 'frequency_hz', '--frequency'))
+    elif args.cable_length is not None:
+        values.update(tuning='pendulum', cable_length_m=_as_param(
+            args.cable_length, 'cable_length_m', '--cable-length'))
+    return values
 
 
-def _as_param(value: float, name: str, option: str) -> float:
+def _as_param(value: object, name: str, option: str) -> Value:
     try:
-        return float(BY_NAME[name].coerce(value))  # type: ignore[arg-type]
+        return BY_NAME[name].coerce(value)
     except ParamError as err:
         raise CliError(f'{option}: {err}') from None
 
 
+def design_point(args: argparse.Namespace) -> dict[str, Value]:
+    """The design options given, over the smoother's defaults for the others."""
+    defaults = {name: BY_NAME[name].default for name in DESIGN_OPTIONS.values()}
+    return defaults | design_values(args)  # type: ignore[return-value]
+
+
 def kernel_from_args(args: argparse.Namespace, shaper: str | None = None) -> Kernel:
-    """Design the kernel the options describe."""
-    return design(shaper or args.shaper, frequency_hz=design_frequency_hz(args),
-                  damping_ratio=args.damping, v_tol=args.vtol, derivatives=args.derivatives)
+    """Design the kernel the options describe (:func:`design_point`)."""
+    v = design_point(args)
+    frequency = v['frequency_hz'] if v['tuning'] == 'frequency' else pendulum_hz(
+        length_m=v['cable_length_m'], rigging_offset_m=v['rigging_offset_m'])
+    return design(shaper or args.shaper, frequency_hz=frequency, damping_ratio=v['damping_ratio'],
+                  v_tol=v['vtol'], derivatives=v['derivatives'])
 
 
-def positive_rate(rate: float) -> float:
-    """Check a tick rate [Hz]."""
-    if not (math.isfinite(rate) and 0.0 < rate <= 100_000.0):
-        raise CliError(f'--rate must be in (0, 100000] Hz, got {rate}')
-    return rate
+def offline_overrides() -> dict[str, float]:
+    """The settings of a smoother run over a log rather than live streams: each command holds
+    until the next row, for as long as ``command_timeout_s`` allows, and the lengths in the log
+    are no stream that can go stale."""
+    return {'command_timeout_s': float(BY_NAME['command_timeout_s'].hi),  # type: ignore[arg-type]
+            'length_timeout_s': 0.0}
+
+
+def add_rate_argument(p: argparse.ArgumentParser, what: str, *, params: bool = False) -> None:
+    """``--rate HZ``, in the range of the smoother's ``rate_hz`` (default: its default, or the
+    params file's with ``params``)."""
+    spec = BY_NAME['rate_hz']
+    p.add_argument('--rate', type=float, default=None if params else spec.default, metavar='HZ',
+                   help=f'{what} [Hz], {spec.lo:g} to {spec.hi:g} (default: '
+                   f'{"the params, else " if params else ""}{spec.default:g})')
+
+
+def tick_rate(rate: float) -> float:
+    """Check a ``--rate`` [Hz] against the smoother's ``rate_hz`` range."""
+    return float(_as_param(rate, 'rate_hz', '--rate'))  # type: ignore[arg-type]
 
 
 def add_params_argument(p: argparse.ArgumentParser, what: str, *, required: bool = False

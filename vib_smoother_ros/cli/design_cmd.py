@@ -11,11 +11,14 @@ from vib_smoother_ros.cli.common import (
     CliError,
     add_design_arguments,
     add_overwrite_argument,
+    add_rate_argument,
+    design_point,
     kernel_from_args,
     plot_file,
-    positive_rate,
+    tick_rate,
     write_plot,
 )
+from vib_smoother_ros.engine.config import ConfigError, check_rate
 from vib_smoother_ros.shaping.analysis import insensitivity_band, sensitivity_curve
 from vib_smoother_ros.shaping.discretize import fir_taps, taps_delay_s
 
@@ -29,8 +32,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the two subcommands."""
     p = sub.add_parser('design', help='design a shaper or smoother and print its taps')
     add_design_arguments(p)
-    p.add_argument('--rate', type=float, default=100.0, metavar='HZ',
-                   help='tap rate [Hz] (default 100)')
+    add_rate_argument(p, 'tap rate')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.set_defaults(func=run_design)
 
@@ -50,11 +52,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_design(args: argparse.Namespace) -> None:
     """Print the design: impulses (for shapers), taps at the rate, duration and delay."""
     kernel = kernel_from_args(args)
-    rate = positive_rate(args.rate)
+    rate = tick_rate(args.rate)
+    try:
+        check_rate(kernel, rate)
+    except ConfigError as err:
+        raise CliError(f'--rate: {err}') from None
     taps = fir_taps(kernel, rate)
     out = {
         'shaper': kernel.name, 'frequency_hz': kernel.frequency_hz,
-        'damping': kernel.damping_ratio, 'vtol': args.vtol, 'duration_s': kernel.duration_s,
+        'damping': kernel.damping_ratio, 'vtol': design_point(args)['vtol'], 'duration_s': kernel.duration_s,
         'delay_s': kernel.delay_s, 'taps_delay_s': taps_delay_s(taps, rate), 'rate_hz': rate,
         'taps': taps.tolist(), **{k: v for k, v in kernel.notes.items() if k != 'v_tol'},
     }

@@ -14,10 +14,12 @@ from vib_smoother_ros.cli.common import (
     add_max_gap_argument,
     add_output_arguments,
     add_params_argument,
-    design_frequency_hz,
+    add_rate_argument,
+    design_values,
     max_gap_s,
-    positive_rate,
+    offline_overrides,
     progress_bar,
+    tick_rate,
 )
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver, offline_end_ns, run_offline
@@ -33,11 +35,10 @@ if TYPE_CHECKING:
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser('filter', help='smooth a CSV command log (t, linear.x, ..., cable_length)')
-    add_design_arguments(p, required=False)
+    add_design_arguments(p, required=False, params=True)
     add_params_argument(p, "the smoother section of a params file: the node's shaper, tuning "
                         'and limits (the options above then override it)')
-    p.add_argument('--rate', type=float, metavar='HZ',
-                   help='tick rate of the output [Hz] (default: the params, else 100)')
+    add_rate_argument(p, 'tick rate of the output', params=True)
     p.add_argument('--max-velocity', type=float, metavar='V',
                    help='speed limit of every axis [m/s, rad/s] (default: the params, else 1)')
     p.add_argument('--max-acceleration', type=float, metavar='A',
@@ -62,18 +63,12 @@ def config_from_args(args: argparse.Namespace, columns: tuple[str, ...]) -> Smoo
             raise CliError('give SHAPER and --frequency or --cable-length, or --params')
         config = SmootherConfig()
         changes['axes'] = tuple(c for c in columns if c != 'linear.z')  # the hoist passes
-        # a log is held between its rows and its length column is no live stream to go stale
-        changes.update(synchronize_axes=False, command_timeout_s=60.0, length_timeout_s=0.0)
+        changes.update(synchronize_axes=False, **offline_overrides())
     if args.shaper:
-        changes.update(shaper=args.shaper, damping_ratio=args.damping, vtol=args.vtol,
-                       derivatives=args.derivatives)
-    if args.frequency is not None:
-        changes.update(tuning='frequency', frequency_hz=design_frequency_hz(args))
-    elif args.cable_length is not None:
-        changes.update(tuning='pendulum', cable_length_m=args.cable_length,
-                       rigging_offset_m=args.rigging_offset)
+        changes['shaper'] = args.shaper
+    changes.update(design_values(args))
     if args.rate is not None:
-        changes['rate_hz'] = positive_rate(args.rate)
+        changes['rate_hz'] = tick_rate(args.rate)
     for name, value in (('max_velocity', args.max_velocity),
                         ('max_acceleration', args.max_acceleration)):
         if value is not None:

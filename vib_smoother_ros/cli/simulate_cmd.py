@@ -19,11 +19,13 @@ from vib_smoother_ros.cli.common import (
     add_max_gap_argument,
     add_output_arguments,
     add_params_argument,
-    design_frequency_hz,
+    add_rate_argument,
+    design_values,
     distinct_outputs,
     max_gap_s,
+    offline_overrides,
     plot_file,
-    positive_rate,
+    tick_rate,
     write_plot,
 )
 from vib_smoother_ros.engine.config import SmootherConfig
@@ -70,8 +72,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--max-velocity', type=float, required=True, metavar='V', help='[m/s]')
     p.add_argument('--max-acceleration', type=float, required=True, metavar='A',
                    help='[m/s^2]')
-    p.add_argument('--rate', type=float, default=100.0, metavar='HZ',
-                   help='tick rate [Hz] (default 100)')
+    add_rate_argument(p, 'tick rate')
     p.add_argument('--output', required=True, metavar='CMD.csv', help='command to write')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     add_output_arguments(p)
@@ -179,22 +180,17 @@ def run_modes(args: argparse.Namespace) -> None:
 
 def run_move(args: argparse.Namespace) -> None:
     """The command a move_by gives, through the one driver, written as t, linear.x."""
-    rate = positive_rate(args.rate)
+    rate = tick_rate(args.rate)
     if not math.isfinite(args.distance):
         raise CliError(f'--distance must be finite, got {args.distance}')
     for name in ('max_velocity', 'max_acceleration'):
         v = getattr(args, name)
         if not (math.isfinite(v) and v > 0.0):
             raise CliError(f'--{name.replace("_", "-")} must be positive, got {v}')
-    tuning = ({'tuning': 'frequency', 'frequency_hz': design_frequency_hz(args)}
-              if args.frequency is not None else
-              {'tuning': 'pendulum', 'cable_length_m': args.cable_length,
-               'rigging_offset_m': args.rigging_offset})
     config = SmootherConfig.from_mapping({
-        'shaper': args.shaper, 'damping_ratio': args.damping, 'vtol': args.vtol,
-        'derivatives': args.derivatives, 'rate_hz': rate, 'axes': ('linear.x',),
+        'shaper': args.shaper, 'rate_hz': rate, 'axes': ('linear.x',),
         'max_velocity': (args.max_velocity,) * 6, 'max_acceleration': (args.max_acceleration,) * 6,
-        'length_timeout_s': 0.0, 'command_timeout_s': 60.0, **tuning})
+        **offline_overrides(), **design_values(args)})
     driver = Driver(config, name='move')
     period = driver.period_ns
     driver.move(0, 0, args.distance)

@@ -38,6 +38,16 @@ class ConfigError(ValueError):
     """A configuration value is invalid; the message names the parameter and its value."""
 
 
+def check_rate(kernel: Kernel, rate_hz: float) -> None:
+    """Raise :class:`ConfigError` unless ``rate_hz`` samples the highest frequency ``kernel``
+    cancels at least :data:`MIN_SAMPLES_PER_PERIOD` times a period (fewer taps cannot place
+    its zeros)."""
+    f_top = kernel.highest_zero_hz
+    if f_top > rate_hz / MIN_SAMPLES_PER_PERIOD:
+        raise ConfigError(f'rate_hz = {rate_hz:g} is too low for a {f_top:.3g} Hz mode: use at '
+                          f'least {MIN_SAMPLES_PER_PERIOD:g} samples per period (20 advised)')
+
+
 def _six(v: float) -> tuple[float, ...]:
     return (v,) * 6
 
@@ -253,11 +263,7 @@ class SmootherConfig:
                 except (ShaperDesignError, ValueError) as err:
                     where = f' at {length} m' if tuning.follows_length else ''
                     raise ConfigError(f'{shaper} cannot be designed{where}: {err}') from None
-                f_top = kernel.highest_zero_hz
-                if f_top > self.rate_hz / MIN_SAMPLES_PER_PERIOD:
-                    raise ConfigError(
-                        f'rate_hz = {self.rate_hz} is too low for a {f_top:.3g} Hz mode: use at '
-                        f'least {MIN_SAMPLES_PER_PERIOD:g} samples per period (20 advised)')
+                check_rate(kernel, self.rate_hz)
 
     def mode_inputs(self, tuning: AxisTuning, length_m: float,
                     second_length_m: float | None = None) -> ModeInputs:
