@@ -160,16 +160,6 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
     return out
 
 
-def section_values(path: str | Path, node: str, specs: Iterable[ParamSpec], *,
-                   extra_known: Iterable[str] = (), skip: Iterable[str] = ()) -> Loaded:
-    """The values one node would load from a file, minus the ``skip`` names (node-only
-    parameters that a command line tool has no use for)."""
-    loaded = load([path], specs, node=node, extra_known=extra_known)
-    for key in (*skip, *ROS_RESERVED):
-        loaded.values.pop(key, None)
-    return loaded
-
-
 def parse_value(text: str) -> object:
     """A value given on a command line (``-p name:=value``, ``--set NAME=VALUE``), read as
     YAML as ROS reads ``-p`` (``[1, 2]`` is a list, ``3`` a number); text that is not YAML stays

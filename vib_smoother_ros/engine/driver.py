@@ -458,15 +458,11 @@ def offline_end_ns(last_input_ns: int, config: SmootherConfig) -> int:
     return last_input_ns + round((config.settle_s() + OFFLINE_TAIL_S) * NS_PER_S)
 
 
-class SpanError(ValueError):
-    """An offline run would take more ticks than allowed (a wild stamp or a huge gap)."""
-
-
 def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start_ns: int,
                 end_ns: int, on_tick: Callable[[Tick], None],
                 on_input: Callable[[int, str, Any], None] | None = None,
                 progress: Callable[[float], None] | None = None,
-                max_ticks: int | None = None, until: Callable[[], int] | None = None) -> int:
+                until: Callable[[], int] | None = None) -> int:
     """Drive ``driver`` over time-ordered input ``events`` on exact ticks from ``start_ns``.
 
     ``events`` yields ``(stamp_ns, kind, payload)`` with kinds ``command`` (6-vector), ``length``
@@ -477,18 +473,9 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     ``on_tick`` as a tick of its own.  Once ``events`` is exhausted, ticking also ends past
     ``until()`` (the end the input itself gives, when ``end_ns`` comes from metadata that may
     overstate it).  Returns the number of ticks run.
-
-    Raises
-    ------
-    SpanError
-        When the span would take more than ``max_ticks`` ticks (a wild stamp in the input).
     """
     period = driver.period_ns
     n_ticks = (end_ns - start_ns) // period + 1
-    if max_ticks is not None and n_ticks > max_ticks:
-        raise SpanError(f'the input spans {(end_ns - start_ns) / NS_PER_S:.6g} s, '
-                        f'{n_ticks} ticks at {driver.config.rate_hz:g} Hz, more than the limit of '
-                        f'{max_ticks}')
     it = iter(events)
     nxt = next(it, None)
     report_every = max(1, n_ticks // 200)
@@ -514,14 +501,6 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     if progress is not None:
         progress(1.0)
     return ran
-
-
-def axis_index(name: str) -> int:
-    """Index of a Twist axis name (``linear.x`` ... ``angular.z``); ValueError naming it."""
-    try:
-        return AXES.index(name)
-    except ValueError:
-        raise ValueError(f'unknown axis {name!r}; valid: {", ".join(AXES)}') from None
 
 
 def run_commands(driver: Driver, commands: FloatArray, *, start_ns: int = 0) -> Trace:

@@ -15,6 +15,7 @@ from rcl_interfaces.msg import (
     ParameterType,
 )
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
 from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import (
@@ -25,6 +26,8 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
+from vib_smoother_ros.engine.config import ConfigError
+from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError, load, ros_args
 
 if TYPE_CHECKING:
@@ -246,6 +249,10 @@ def _finalized(node: Node) -> bool:
     return machine is not None and machine.current_state[1] == 'finalized'
 
 
+START_ERRORS: Final = (ConfigError, ParamError, ParamsFileError, ParameterException)
+"""What a node's configuration raises at start-up: :func:`start_error` reports it."""
+
+
 def start_error(program: str, err: BaseException) -> int:
     """Print one line for an unusable configuration at start-up and return 2."""
     print(f'{program}: invalid parameters: {err}'.splitlines()[0], file=sys.stderr)
@@ -253,6 +260,6 @@ def start_error(program: str, err: BaseException) -> int:
     return 2
 
 
-__all__ = ['ANY_QOS', 'COMMAND_QOS', 'SENSOR_QOS', 'AdaptiveSubscription', 'ParamsFileError',
-           'absolute_topic', 'descriptor', 'load_node_parameters', 'message_class',
-           'other_publishers', 'plain', 'spin', 'start_error', 'to_ros']
+__all__ = ['ANY_QOS', 'COMMAND_QOS', 'SENSOR_QOS', 'START_ERRORS', 'AdaptiveSubscription',
+           'ParamsFileError', 'absolute_topic', 'descriptor', 'load_node_parameters',
+           'message_class', 'other_publishers', 'plain', 'spin', 'start_error', 'to_ros']

@@ -60,7 +60,7 @@ from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN, Entry
 from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
-    ParamsFileError,
+    START_ERRORS,
     load_node_parameters,
     spin,
     start_error,
@@ -78,7 +78,6 @@ from vib_smoother_ros.plants.simulate import DivergenceError, step_through
 from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
 
     from rclpy.parameter import Parameter
 
@@ -90,25 +89,18 @@ MAX_STEP_PERIODS: Final = 10  # a longer gap integrates at most this many period
 class PlantNode(LifecycleNode):
     """A plant from the registry, stepped on a timer (module docstring)."""
 
-    def __init__(self, argv: list[str] | None = None,
-                 parameters: Mapping[str, object] | None = None, **node_kwargs: Any) -> None:
+    def __init__(self, argv: list[str] | None = None, **node_kwargs: Any) -> None:
         super().__init__('plant', allow_undeclared_parameters=True,
                          automatically_declare_parameters_from_overrides=False, **node_kwargs)
         args = list(sys.argv if argv is None else argv)
-        for k, v in (parameters or {}).items():
-            args += ['--ros-args', '-p', f'{k}:={list(v) if isinstance(v, tuple) else v}']
         files, overrides = ros_args(args)
-        settings, plant_values, _ = plant_from_files(files, node=self.get_name(),
-                                                     namespace=self.get_namespace(),
-                                                     overrides=overrides)
-        entry = plant_def(settings.model)
-        plant_specs = [dataclasses.replace(s, read_only=True) for s in entry.specs()]
+        model = plant_from_files(files, node=self.get_name(), namespace=self.get_namespace(),
+                                 overrides=overrides)[0].model  # the model names the specs
+        plant_specs = [dataclasses.replace(s, read_only=True) for s in plant_def(model).specs()]
         values = load_node_parameters(self, (*PLANT_NODE_SPECS, *plant_specs), args)
         self._settings = build(PlantNodeSettings, {k: v for k, v in values.items()
                                                    if k in PLANT_NODE_NAMES}, what='plant')
-        self._plant = make_plant(settings.model, {k: v for k, v in values.items()
-                                                  if k not in PLANT_NODE_NAMES
-                                                  and k != 'use_sim_time'} or plant_values)
+        self._plant = make_plant(model, {s.name: values[s.name] for s in plant_specs})
         self._fqn = f'{self.get_namespace().rstrip("/")}/{self.get_name()}'
         self._stamped = self._settings.use_stamped
         self._x = self._plant.initial_state()
@@ -124,7 +116,7 @@ class PlantNode(LifecycleNode):
         self._entities: list[Any] = []
         self._timer = self._diag_timer = None
         if self._settings.publish_clock and self.get_parameter('use_sim_time').value:
-            raise ValueError('publish_clock with use_sim_time: the plant would tick on the /clock '
+            raise ParamError('publish_clock with use_sim_time: the plant would tick on the /clock '
                              'it publishes itself (it is the clock: leave use_sim_time false)')
         self.add_on_set_parameters_callback(self._refuse_changes)
         if self._settings.autostart:
@@ -271,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = PlantNode(args)
-    except (ParamError, ParamsFileError, ValueError) as err:
+    except START_ERRORS as err:
         return start_error('plant_node', err)
     return spin(node)
 

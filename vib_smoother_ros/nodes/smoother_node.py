@@ -29,7 +29,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
@@ -43,15 +42,15 @@ from vib_smoother_ros.engine.settings import NODE_NAMES, NODE_SPECS, NodeSetting
 from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
+    START_ERRORS,
     AdaptiveSubscription,
-    ParamsFileError,
     load_node_parameters,
     other_publishers,
     plain,
     spin,
     start_error,
 )
-from vib_smoother_ros.params import ParamError, build
+from vib_smoother_ros.params import build
 from vib_smoother_ros.types import AXES
 
 if TYPE_CHECKING:
@@ -84,11 +83,8 @@ class SmootherNode(LifecycleNode):
         for k, v in (parameters or {}).items():
             args += ['--ros-args', '-p', f'{k}:={list(v) if isinstance(v, tuple) else v}']
         self._values = load_node_parameters(self, (*SPECS, *NODE_SPECS), args)
-        try:
-            self._settings = build(NodeSettings, {k: v for k, v in self._values.items()
-                                                  if k in NODE_NAMES}, what=self.get_name())
-        except ParamError as err:
-            raise ConfigError(str(err)) from None
+        self._settings = build(NodeSettings, {k: v for k, v in self._values.items()
+                                              if k in NODE_NAMES}, what=self.get_name())
         self._config = SmootherConfig.from_mapping(self._engine_values(self._values))
         self._fqn = f'{self.get_namespace().rstrip("/")}/{self.get_name()}'
         self._stamped = self._settings.use_stamped
@@ -409,12 +405,11 @@ class SmootherNode(LifecycleNode):
         old, self._counts = self._counts, counts
         log = self.get_logger()
         if counts[0] > old[0]:
-            log.warning('refused a command (non-finite, stale or e-stop latched)',
-                        throttle_duration_sec=2.0)
+            log.warning('refused a command (a non-finite component)', throttle_duration_sec=2.0)
         if counts[1] > old[1]:
-            log.warning('refused a cable length (non-finite or outside '
-                        f'[{self._config.min_length_m:g}, {self._config.max_length_m:g}] m)',
-                        throttle_duration_sec=2.0)
+            log.warning('refused a cable length (non-finite, outside '
+                        f'[{self._config.min_length_m:g}, {self._config.max_length_m:g}] m, or '
+                        'stamped before the last)', throttle_duration_sec=2.0)
         if counts[2] > old[2]:
             log.warning(f'refused a move: {driver.engine.last_refusal}')
         if counts[3] > old[3]:
@@ -457,7 +452,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = SmootherNode(args)
-    except (ConfigError, ParamError, ParamsFileError, ParameterException) as err:
+    except START_ERRORS as err:
         return start_error('smoother_node', err)
     return spin(node, on_signal=node.on_signal, on_exit=node.publish_final_zero)
 

@@ -143,11 +143,6 @@ class _Suspended(Compiled):
         nd, n = self._nd, self.n
         return (x[nd:nd + 3 * n].reshape(n, 3), x[nd + 3 * n:].reshape(n, 3))
 
-    def cable_vector(self, x: FloatArray) -> FloatArray:
-        """Vector from the suspension point to the hook (first load particle) [m]."""
-        s, _ = self._pivot(x)
-        return self._particles(x)[0][0] - s
-
     def swing_angles(self, x: FloatArray) -> tuple[float, float]:
         """Swing of the load (its centre of mass seen from the suspension point), x and y [rad]."""
         s, _ = self._pivot(x)

@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
-import numpy as np
-
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -74,25 +72,6 @@ def duffing_frequency_hz(*, frequency_hz: float, epsilon: float, amplitude: floa
     f_nl = frequency_hz * (1.0 + 0.375 * epsilon * amplitude * amplitude)
     _positive('Duffing backbone frequency', f_nl)
     return f_nl
-
-
-def modal_frequencies(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray | None = None
-                      ) -> list[tuple[float, float]]:
-    r"""Modes ``[(frequency_hz, damping_ratio), ...]`` of :math:`M\ddot x + C\dot x + Kx = 0`.
-
-    Roots of :math:`\det(M\lambda^2 + C\lambda + K) = 0`; :math:`\omega = |\lambda|`,
-    :math:`\zeta = -\mathrm{Re}\,\lambda/|\lambda|` (Huang 2023, section 1.4; docs/theory.md 5.5).
-    """
-    m = np.atleast_2d(np.asarray(mass, dtype=np.float64))
-    k = np.atleast_2d(np.asarray(stiffness, dtype=np.float64))
-    n = m.shape[0]
-    c = np.zeros((n, n)) if damping is None else np.atleast_2d(np.asarray(damping, dtype=float))
-    a = np.block([[np.zeros((n, n)), np.eye(n)],
-                  [-np.linalg.solve(m, k), -np.linalg.solve(m, c)]])
-    lam = np.linalg.eigvals(a)
-    lam = lam[lam.imag > 0.0]
-    modes = sorted((abs(x) / (2.0 * math.pi), -x.real / abs(x)) for x in lam)
-    return [(float(f), float(z)) for f, z in modes]
 
 
 @dataclass(frozen=True, slots=True)
