@@ -143,7 +143,7 @@ def test_without_operator_commands_the_jump_still_stops_the_crane():
 
 
 def test_a_stall_restarts_from_zero_and_ramps_within_the_limits():
-    """A 3 s gap (SIGSTOP) longer than the command timeout: the drive has stopped, so the output
+    """A 3 s gap (SIGSTOP) longer than the drive's watchdog: the drive has stopped, so the output
     restarts at zero and ramps up within the limits; counted and WARN."""
     d = driver()
     move(d, 0, 400)
@@ -155,6 +155,38 @@ def test_a_stall_restarts_from_zero_and_ramps_within_the_limits():
     entry = engine_entry(d.diagnostics(resume + 100 * P))
     assert entry.level == WARN
     assert 'stalled' in entry.message
+
+
+def test_a_gap_shorter_than_the_drive_watchdog_is_caught_up_not_restarted():
+    """Review finding: a 0.7 s gap at full speed, longer than the 0.5 s command timeout but
+    shorter than the drive's 1 s watchdog, restarted the output from zero: a 0.8 m/s step for a
+    drive still holding 0.8.  It is caught up (the next command within the acceleration limit
+    times the gap of the last); only a gap past ``drive_timeout_s`` restarts from zero."""
+    for watchdog, stalled in ((1.0, False), (0.5, True)):
+        d = driver(command_timeout_s=0.5, drive_timeout_s=watchdog)
+        last = move(d, 0, 1000)[-1]
+        assert last == pytest.approx(0.8)
+        resume = 999 * P + 700_000_000
+        out = move(d, resume, 10)
+        assert d.stats.stalls == int(stalled)
+        if stalled:
+            assert out[0] <= 1.1 * 0.5 / 100 + 1e-12
+        else:
+            assert abs(out[0] - last) <= 0.5 * 0.7 + 1e-9
+            assert out[0] > 0.4
+
+
+def test_a_stall_names_the_moves_it_cancels():
+    """A stall cancels a target move under way (the restart drops the engine's state): the
+    warning names the axis, so a move is never dropped without a word."""
+    d = driver()
+    d.move(0, 0, 20.0)
+    for k in range(200):
+        d.tick(k * P)
+    d.tick(199 * P + 3 * 10**9)
+    entry = engine_entry(d.diagnostics(199 * P + 3 * 10**9))
+    assert 'moves on linear.x cancelled' in entry.message
+    assert not d.engine.moving_axes()
 
 
 def test_an_engine_fault_ramps_the_last_output_to_zero(monkeypatch):

@@ -132,6 +132,12 @@ class SmootherConfig:
                                         'Twist order [m/s, rad/s]', lo=0.0, hi=10.0)
     command_timeout_s: float = param(0.5, 'no command for this long: shaped stop to zero [s]',
                                      lo=0.01, hi=60.0)
+    drive_timeout_s: float = param(1.0, "the drive's own command watchdog: with no command for "
+                                   'this long it stops on its own (plant_node: its '
+                                   'command_timeout_s); a longer gap between ticks (a stall) '
+                                   'restarts the output from zero, a shorter one is caught up, '
+                                   'as the drive still holds the last command [s]', lo=0.01,
+                                   hi=60.0)
     mode: str = param('shaping', 'shaping, or bypass (limits only)', choices=MODES)
     synchronize_axes: bool = param(True, 'give every shaped axis the longest kernel, so '
                                    'diagonal moves stay on their line')

@@ -24,9 +24,12 @@ still runs one tick, as when a missed timer callback fires just after a late one
 of its calls, a period per tick ahead.  (Moving the grid to such a call instead shortened one
 command by the shift: on a loaded VM one shift in a 3 m move_by left 0.9 % of its swing.)
 
-A gap longer than ``command_timeout_s`` is a stall (a suspended process, a sim-time jump): the
-drive has stopped on its own timeout, so the output restarts from zero and ramps within the limits
-(``stalls``).
+A gap longer than ``drive_timeout_s`` is a stall (a suspended process, a sim-time jump): the
+drive has stopped on its own watchdog, so the output restarts from zero and ramps within the
+limits (``stalls``); target moves under way are cancelled, and the warning says so.  A shorter gap
+is caught up like a late call: the drive still holds the last command, and the next one differs
+from it by at most the acceleration limit times the gap.  (Restarting from zero after
+``command_timeout_s`` stepped a drive that was still moving to zero.)
 A clock that goes backwards (a restarted ``/clock``) is a clock jump: every stamp is forgotten,
 the held command times out into a shaped stop and commands on the new time base are accepted
 (``clock_jumps``).  Both raise WARN for ``EVENT_WARN_S``.
@@ -300,10 +303,12 @@ class Driver:
             heapq.heapify(self._queue)
             self.engine.rebase(now_ns)
             self._next_ns = now_ns
-        elif now_ns - self._last_ns > self.config.command_timeout_s * NS_PER_S:
+        elif now_ns - self._last_ns > self.config.drive_timeout_s * NS_PER_S:
             st.stalls += 1
-            self._warn(now_ns, f'stalled {(now_ns - self._last_ns) / NS_PER_S:.3g} s: output '
-                       'restarted from zero')
+            moves = ', '.join(self.engine.moving_axes())
+            self._warn(now_ns, f'stalled {(now_ns - self._last_ns) / NS_PER_S:.3g} s, longer than '
+                       f'the drive watchdog: output restarted from zero'
+                       + (f', moves on {moves} cancelled' if moves else ''))
             self.engine.restart_from_zero()
             self._last_out = np.zeros(6)
             self._next_ns = now_ns

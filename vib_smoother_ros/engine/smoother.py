@@ -831,6 +831,10 @@ class CommandSmoother:
         return np.array([math.nan if math.isnan(ax.offset) else self._stop_position(ax)
                          for ax in self._axes])
 
+    def moving_axes(self) -> tuple[str, ...]:
+        """The axes with a target move under way."""
+        return tuple(AXES[i] for i, ax in enumerate(self._axes) if ax.move)
+
     def stop_distances(self) -> FloatArray:
         """Per axis, the travel still to come if the command went to zero now [m or rad]."""
         return np.array([ax.stop for ax in self._axes])
