@@ -184,6 +184,9 @@ def test_a_malformed_move_is_refused_whole():
         moves(['linear.x', 'linear.y'], [1.0])
     with pytest.raises(codec.DecodeError, match="'bogus', neither an axis"):
         moves(['linear.x', 'bogus'], [1.0, 2.0])
+    # live review: one axis named eight times made eight long plans in one tick (a 2 s stall)
+    with pytest.raises(codec.DecodeError, match='names linear.x more than once'):
+        moves(['linear.x', 'linear.y', 'trolley'], [1.0, 2.0, 3.0], {0: 'trolley'})
 
 
 def test_a_malformed_move_in_a_bag_is_counted_not_fatal():

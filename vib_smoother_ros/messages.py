@@ -140,7 +140,8 @@ def move_events(stamp_ns: int, data: bytes, *, absolute: bool, feedback: Mapping
     ------
     codec.DecodeError
         For a message that is not such a JointState, whose names and positions differ in number,
-        or that names a joint that is neither: none of its moves is made (a part of one would be);
+        that names a joint that is neither, or one axis twice: none of its moves is made (a part
+        of one would be);
         the callers refuse it whole (:meth:`~vib_smoother_ros.engine.driver.Driver.refuse_move`).
     """
     _, names, positions, _ = codec.read_joint_state(data)
@@ -153,6 +154,9 @@ def move_events(stamp_ns: int, data: bytes, *, absolute: bool, feedback: Mapping
         bad = names[axes.index(None)]
         raise codec.DecodeError(f'a move names {bad!r}, neither an axis ({", ".join(AXES)}) nor a '
                                 'position-feedback joint')
+    twice = sorted({AXES[a] for a in axes if axes.count(a) > 1})  # type: ignore[index]
+    if twice:  # each would replace the last, and each is planned inside one tick
+        raise codec.DecodeError(f'a move names {", ".join(twice)} more than once')
     for axis, value in zip(axes, positions, strict=True):
         yield stamp_ns, 'move', (axis, value, absolute)
 

@@ -367,6 +367,21 @@ def test_axis_tuning_overrides_per_axis():
     assert axes['angular.z'].frequency_hz == 2.5
 
 
+def test_a_live_placement_that_stretches_the_kernel_is_refused():
+    """Live review: three-piece at damping 0.3 on a measured length was placed with its upper zero
+    (P = 96) on the mode: a 1380 s kernel at 25 m that held every tick 14 ms, so the node fell
+    behind and stalled.  A placement more than twice as long is refused with the way out; the
+    same damping on a fixed frequency (no placement) and a moderate one are accepted."""
+    with pytest.raises(ConfigError, match='times as long.*two-piece'):
+        SmootherConfig.from_mapping({'shaper': 'three-piece', 'damping_ratio': 0.3})
+    fixed = SmootherConfig.from_mapping({'shaper': 'three-piece', 'damping_ratio': 0.3,
+                                         'tuning': 'frequency', 'frequency_hz': 0.2})
+    assert fixed.design('three-piece', fixed.tunings[0], 5.0).duration_s < 1.5 / 0.2
+    ok = SmootherConfig.from_mapping({'shaper': 'three-piece', 'damping_ratio': 0.1})
+    period = 2 * math.pi * math.sqrt(25.0 / 9.80665)
+    assert ok.design('three-piece', ok.tunings[0], 25.0).duration_s < 3.2 * period
+
+
 @pytest.mark.parametrize(('spec', 'word'), [('linear.x=frequency:abc', 'frequency'),
                                             ('linear.q=pendulum', 'AXIS'),
                                             ('linear.x=bogus', 'axis_tuning')])

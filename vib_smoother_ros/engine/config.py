@@ -32,6 +32,11 @@ if TYPE_CHECKING:
 
 MODES: Final = ('shaping', 'bypass')
 MIN_SAMPLES_PER_PERIOD: Final = 4.0  # the highest zero of a kernel must sit below rate / this
+LIVE_MAX_SCALE: Final = 2.0
+"""A design placed with a zero on the measured frequency (``live_point``) may be at most this
+many times as long as its design: the three-piece's upper zero moves out with damping (P = 1.33
+undamped, about 2 at damping 0.16, 96 at 0.30 for vtol 0.05), and at 0.30 its kernel was 1380 s long at
+25 m, 137 000 taps that held every tick 14 ms (found by a live review, 2026-12-21)."""
 
 
 class ConfigError(ValueError):
@@ -295,6 +300,11 @@ class SmootherConfig:
                                                                    second_length_m))
         live = designs.BY_NAME[shaper].live_point
         scale = live(self.vtol, self.damping_ratio) if live and tuning.follows_length else 1.0
+        if scale > LIVE_MAX_SCALE:
+            raise ShaperDesignError(
+                f'{shaper} with its zero on the measured frequency is {scale:.3g} times as long '
+                f'as its design at damping {self.damping_ratio:g}, vtol {self.vtol:g} (at most '
+                f'{LIVE_MAX_SCALE:g}): use two-piece, or a lower damping')
         kernels = [designs.design(shaper, frequency_hz=f / scale, damping_ratio=self.damping_ratio,
                                   v_tol=self.vtol, derivatives=self.derivatives) for f in modes]
         kernel = kernels[0] if len(kernels) == 1 else convolve(*kernels, name=f'{shaper} x'

@@ -350,8 +350,9 @@ class CommandSmoother:
 
     # ----------------------------------------------------------------------------- moves
     def move_by(self, axis: int, distance: float) -> str:
-        """Start a target move of ``distance`` [m or rad] on one shaped axis from where it
-        would stop now; returns '' or the reason it is refused (counted)."""
+        """Start a target move of ``distance`` [m or rad] on one axis from where it would stop
+        now (through the kernel on a shaped axis, within the limits on a pass-through one);
+        returns '' or the reason it is refused (counted)."""
         return self._start_move(axis, distance, math.nan)
 
     def move_to(self, axis: int, target: float) -> str:
