@@ -51,7 +51,7 @@ smoother:
     length_timeout_s: 0.0
     # per-axis speed limit, Twist order [m/s, rad/s] [0.0, 100.0]
     max_velocity: [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
-    # per-axis acceleration limit, Twist order [m/s^2, rad/s^2] [1e-06, 1000.0]
+    # per-axis acceleration limit, Twist order; a stop from max_velocity takes at most 60 s [m/s^2, rad/s^2] [1e-06, 1000.0]
     max_acceleration: [1.0, 1.0, 1.0, 1.0, 1.0, 10.0]
     # per-axis deadband on the operator command, Twist order [m/s, rad/s] [0.0, 10.0]
     deadband: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -156,3 +156,26 @@ def test_colcon_build_installs_the_ros2_run_layout(tmp_path):
                          env=env, timeout=60)
     assert run.returncode == 0, run.stderr
     assert '"shaper": "zv"' in run.stdout
+
+
+def test_a_weakening_outlives_a_lifecycle_cycle(domain):
+    """Live review: a raised max_velocity showed as WARN 'weaker than configured' until a
+    cleanup and configure, after which the raised value was in force and the WARN gone (the new
+    driver took it as configured).  Weakenings are weighed against the start-up configuration."""
+    from rclpy.parameter import Parameter
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        node = SmootherNode(['x', '--ros-args', '-p', 'autostart:=false'], context=ctx)
+        node.trigger_configure()
+        node.set_parameters([Parameter('max_velocity', value=[5.0, 1.0, 1.0, 1.0, 1.0, 1.0])])
+        node.trigger_cleanup()
+        node.trigger_configure()
+        driver = node._driver
+        assert driver.config.max_velocity[0] == 5.0
+        engine = next(e for e in driver.diagnostics(0) if e.name.endswith(': engine'))
+        assert 'weaker than configured: max_velocity (raised on linear.x' in engine.message
+        node.destroy_node()
+    finally:
+        ctx.try_shutdown()

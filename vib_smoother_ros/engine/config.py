@@ -32,6 +32,10 @@ if TYPE_CHECKING:
 
 MODES: Final = ('shaping', 'bypass')
 MIN_SAMPLES_PER_PERIOD: Final = 4.0  # the highest zero of a kernel must sit below rate / this
+MAX_STOP_S: Final = 60.0
+"""The longest stop from ``max_velocity`` at ``max_acceleration`` an axis may be configured for
+[s]: a timeout or a halt ramps the command down no faster (1e-6 m/s^2 was accepted, and a stop
+from 1 m/s would have taken 11 days; live review, 2026-12-21)."""
 LIVE_MAX_SCALE: Final = 2.0
 """A design placed with a zero on the measured frequency (``live_point``) may be at most this
 many times as long as its design: the three-piece's upper zero moves out with damping (P = 1.33
@@ -132,7 +136,9 @@ class SmootherConfig:
     max_velocity: tuple[float, ...] = param(_six(1.0), 'per-axis speed limit, Twist order '
                                             '[m/s, rad/s]', lo=0.0, hi=100.0)
     max_acceleration: tuple[float, ...] = param(_six(0.5), 'per-axis acceleration limit, Twist '
-                                                'order [m/s^2, rad/s^2]', lo=1e-6, hi=1000.0)
+                                                'order; a stop from max_velocity takes at most '
+                                                f'{MAX_STOP_S:g} s [m/s^2, rad/s^2]', lo=1e-6,
+                                                hi=1000.0)
     deadband: tuple[float, ...] = param(_six(0.0), 'per-axis deadband on the operator command, '
                                         'Twist order [m/s, rad/s]', lo=0.0, hi=10.0)
     command_timeout_s: float = param(0.5, 'no command for this long: shaped stop to zero [s]',
@@ -259,6 +265,11 @@ class SmootherConfig:
         self._check_cross_fields()
 
     def _check_cross_fields(self) -> None:
+        for axis, v, a in zip(AXES, self.max_velocity, self.max_acceleration, strict=True):
+            if v / a > MAX_STOP_S:
+                raise ConfigError(f'max_acceleration {a:g} on {axis} takes {v / a:.3g} s to stop '
+                                  f'from its max_velocity {v:g}: at most {MAX_STOP_S:g} s (a '
+                                  'timeout stop would take that long)')
         if self.min_length_m >= self.max_length_m:
             raise ConfigError(f'min_length_m ({self.min_length_m}) must be below max_length_m '
                               f'({self.max_length_m})')

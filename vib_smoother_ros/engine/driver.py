@@ -132,13 +132,17 @@ class Driver:
         ``hardware_id`` of the diagnostic statuses.
     plant_step_s : float, optional
         Largest integrator substep of the plant [s] (default: the plant's own).
+    configured : SmootherConfig, optional
+        What reconfigures are weighed against in the diagnostics (default ``config``; a node
+        passes the configuration it started with, so a lifecycle cycle keeps the weakenings).
     """
 
     def __init__(self, config: SmootherConfig, *, name: str = 'smoother',
                  plant: Plant | None = None, feedback: dict[int, str] | None = None,
-                 hardware_id: str = 'vib_smoother', plant_step_s: float | None = None) -> None:
+                 hardware_id: str = 'vib_smoother', plant_step_s: float | None = None,
+                 configured: SmootherConfig | None = None) -> None:
         self.engine = CommandSmoother(config)
-        self.configured = config  # what later reconfigures are weighed against (diagnostics)
+        self.configured = config if configured is None else configured
         self.name = name
         self.hardware_id = hardware_id
         self.plant = plant

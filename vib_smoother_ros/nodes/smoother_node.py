@@ -86,6 +86,7 @@ class SmootherNode(LifecycleNode):
         self._settings = build(NodeSettings, {k: v for k, v in self._values.items()
                                               if k in NODE_NAMES}, what=self.get_name())
         self._config = SmootherConfig.from_mapping(self._engine_values(self._values))
+        self._started = self._config  # weakenings are weighed against it, across cycles
         self._fqn = f'{self.get_namespace().rstrip("/")}/{self.get_name()}'
         self._stamped = self._settings.use_stamped
         self._msg = TwistStamped if self._stamped else Twist
@@ -136,7 +137,7 @@ class SmootherNode(LifecycleNode):
             return TransitionCallbackReturn.FAILURE
         s = self._settings
         self._driver = Driver(self._config, name=self._fqn, feedback=s.feedback(),
-                              hardware_id=s.hardware_id)
+                              hardware_id=s.hardware_id, configured=self._started)
         if self._latched:  # a cleanup does not release the e-stop: the new driver starts latched
             now = self._now_ns()
             self._driver.estop(now, True)
