@@ -179,3 +179,26 @@ def test_a_weakening_outlives_a_lifecycle_cycle(domain):
         node.destroy_node()
     finally:
         ctx.try_shutdown()
+
+
+def test_an_estop_while_unconfigured_latches_the_next_configure(domain):
+    """Live review: after a cleanup the node had no e-stop subscription, so an e-stop sent then
+    was lost and the crane moved after configure and activate.  The e-stop input lives as long as
+    the node; one heard while unconfigured latches the next driver (released by a release and a
+    command of all zeros, as always)."""
+    from vib_smoother_ros import codec
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        node = SmootherNode(['x', '--ros-args', '-p', 'autostart:=false'], context=ctx)
+        assert '/estop' in {s.topic_name for s in node.subscriptions}
+        node._estop_sub.callback(codec.boolean(True))
+        node.trigger_configure()
+        assert '/estop' in {s.topic_name for s in node.subscriptions}
+        node._driver.command(0, [0.5, 0, 0, 0, 0, 0])
+        assert node._driver.tick(0).command[0] == 0.0
+        assert node._driver.engine.status().latched
+        node.destroy_node()
+    finally:
+        ctx.try_shutdown()

@@ -103,6 +103,8 @@ class SmootherNode(LifecycleNode):
         self.add_on_set_parameters_callback(self._validate_params)
         self.add_post_set_parameters_callback(self._apply_params)
         self._guard_transitions()
+        # for the node's whole life: an e-stop while unconfigured latches the next configure
+        self._estop_sub = AdaptiveSubscription(self, Bool, 'estop', self._on_estop)
         if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
@@ -167,7 +169,6 @@ class SmootherNode(LifecycleNode):
         self._joints_sub = None
         if s.feedback() or self._config.tuning == 'measured':
             self._subscribe_joints()
-        self._estop_sub = AdaptiveSubscription(self, Bool, 'estop', self._on_estop)
         self.get_logger().info(f'configured: shaping {list(self._config.axes)} with '
                                f'{self._config.shaper} at {self._config.rate_hz:g} Hz')
         return TransitionCallbackReturn.SUCCESS
@@ -212,8 +213,6 @@ class SmootherNode(LifecycleNode):
         self.publish_final_zero()  # the drive must not keep the last command it was sent
         if self._driver is not None:
             self._latched = self._driver.engine.status().latched
-        if self._extra or self._driver is not None:
-            self._estop_sub.destroy()
         for entity in self._extra:
             if hasattr(entity, 'topic_name') and hasattr(entity, 'publish'):
                 self.destroy_publisher(entity)
@@ -325,17 +324,18 @@ class SmootherNode(LifecycleNode):
             self.get_logger().info(f'{topic} {AXES[axis]} {value:g}')
 
     def _on_estop(self, data: bytes) -> None:
-        if self._driver is None:
-            return
         try:
             engaged = codec.read_bool(data)
         except codec.DecodeError as err:  # fail safe: an e-stop message we cannot read engages
             self.get_logger().error(f'unreadable e-stop message ({err}): taken as engaged',
                                     throttle_duration_sec=2.0)
             engaged = True
-        zero = self._driver.estop(self._now_ns(), engaged)
-        if engaged and self._publishing:
-            self._publish_command(zero)  # at once, not at the next tick
+        if self._driver is not None:
+            zero = self._driver.estop(self._now_ns(), engaged)
+            if engaged and self._publishing:
+                self._publish_command(zero)  # at once, not at the next tick
+        elif engaged:  # unconfigured: the next configure starts latched
+            self._latched = True
         if engaged != self._estop:  # log once per change of state, whoever repeats it
             self._estop = engaged
             if engaged:
