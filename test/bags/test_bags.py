@@ -712,3 +712,22 @@ def test_an_unknown_key_is_an_error_only_in_a_section_naming_the_node(tmp_path, 
     else:
         _, _, warnings = smoother_from_files([params], namespace='/crane1')
         assert any('applies to other nodes too' in w for w in warnings)
+
+
+def test_a_bag_with_a_command_topic_but_no_messages_is_one_line(tmp_path):
+    """Walkthrough finding: a bag with a /cmd_vel connection and no messages (what a recorder
+    writes when nothing was published) replayed with exit 0 over -9.2e9 s; it is one line and
+    exit 2, and nothing is written."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from vib_smoother_ros.bags.io import TYPESTORE
+
+    bag = tmp_path / 'empty'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        w.add_connection('/cmd_vel', codec.TWIST, typestore=TYPESTORE)
+    proc = cli('replay', bag, '--params', ROOT / 'config' / 'bridge_crane.yaml', '--output',
+               tmp_path / 'out')
+    assert proc.returncode == 2
+    assert 'no /cmd_vel messages' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / 'out').exists()

@@ -311,6 +311,22 @@ def test_bad_startup_parameters_exit_2_with_one_line(procs):
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize('exe', ['smoother_node', 'plant_node'])
+@pytest.mark.parametrize(('content', 'words'), [('- a\n- b\n', 'mapping of node sections'),
+                                                (None, 'no such params file')])
+def test_a_params_file_rcl_cannot_parse_is_one_line(procs, tmp_path, exe, content, words):
+    """Walkthrough finding: a params file that is a YAML list, or missing, made rclpy.init raise
+    an RCLError traceback (rcl reads the file first); the package's loader now names it, exit 2,
+    one line and nothing from rcl."""
+    path = tmp_path / 'p.yaml'
+    if content is not None:
+        path.write_text(content)
+    text = procs.start_error(exe, '--params-file', str(path))
+    assert words in text and str(path) in text
+    assert len(text.strip().splitlines()) == 1
+
+
+@pytest.mark.ros
 def test_estop_from_a_best_effort_volatile_publisher_is_heard(ros, procs):
     """Any e-stop publisher matches, whatever its QoS (review finding: a reliable transient-local
     subscription alone ignores best-effort publishers)."""

@@ -111,7 +111,9 @@ def replay(in_bag: str | Path, params: str | Path | Sequence[str | Path], out_ba
                                                       plant_def(plant_model).specs()}:
             plant_values['cable_length_m'] = first
         plant = make_plant(plant_model, plant_values)
-    start, end, _ = bag_span(in_bag)
+    start, end, count = bag_span(in_bag)
+    if count == 0:  # e.g. what a recorder writes when nothing was published: no span to replay
+        raise BagError(f'{in_bag}: no /cmd_vel messages to replay (the bag holds no messages)')
     driver = Driver(config, name='/smoother', plant=plant, feedback=settings.feedback(),
                     hardware_id=settings.hardware_id)
     end = offline_end_ns(end, config)

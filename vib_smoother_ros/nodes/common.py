@@ -25,10 +25,11 @@ from rclpy.qos import (
     ReliabilityPolicy,
     qos_profile_sensor_data,
 )
+from rclpy.signals import SignalHandlerOptions
 
 from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
-from vib_smoother_ros.params_file import ParamsFileError, load, ros_args
+from vib_smoother_ros.params_file import ParamsFileError, load, read, ros_args
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable
@@ -249,6 +250,24 @@ def _finalized(node: Node) -> bool:
     return machine is not None and machine.current_state[1] == 'finalized'
 
 
+def init(program: str, args: list[str]) -> int | None:
+    """``rclpy.init`` with the node's command line: None, or 2 after one line when a params
+    file or rcl refuses it (rcl parses a ``--params-file`` before the package's loader: a
+    missing or malformed file was an RCLError traceback)."""
+    try:
+        for path in ros_args(args)[0]:
+            read(path)  # the package's one line naming the file, before rcl logs its own
+    except ParamsFileError as err:
+        return start_error(program, err)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as err:  # rclpy's RCLError
+        files = ', '.join(map(str, ros_args(args)[0])) or 'the command line'
+        print(f'{program}: invalid arguments ({files}): {err}'.splitlines()[0], file=sys.stderr)
+        return 2
+    return None
+
+
 START_ERRORS: Final = (ConfigError, ParamError, ParamsFileError, ParameterException)
 """What a node's configuration raises at start-up: :func:`start_error` reports it."""
 
@@ -260,6 +279,21 @@ def start_error(program: str, err: BaseException) -> int:
     return 2
 
 
-__all__ = ['ANY_QOS', 'COMMAND_QOS', 'SENSOR_QOS', 'START_ERRORS', 'AdaptiveSubscription',
-           'ParamsFileError', 'absolute_topic', 'descriptor', 'load_node_parameters',
-           'message_class', 'other_publishers', 'plain', 'spin', 'start_error', 'to_ros']
+__all__ = [
+    'ANY_QOS',
+    'COMMAND_QOS',
+    'SENSOR_QOS',
+    'START_ERRORS',
+    'AdaptiveSubscription',
+    'ParamsFileError',
+    'absolute_topic',
+    'descriptor',
+    'init',
+    'load_node_parameters',
+    'message_class',
+    'other_publishers',
+    'plain',
+    'spin',
+    'start_error',
+    'to_ros',
+]

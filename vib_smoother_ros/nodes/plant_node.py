@@ -45,12 +45,10 @@ import sys
 from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -61,6 +59,7 @@ from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
     START_ERRORS,
+    init,
     load_node_parameters,
     spin,
     start_error,
@@ -260,7 +259,9 @@ class PlantNode(LifecycleNode):
 def main(argv: list[str] | None = None) -> int:
     """Console script ``plant_node``."""
     args = sys.argv if argv is None else argv
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    refused = init('plant_node', args)
+    if refused is not None:
+        return refused
     try:
         node = PlantNode(args)
     except START_ERRORS as err:

@@ -24,13 +24,11 @@ import sys
 import time
 from typing import TYPE_CHECKING, Any, Final
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.duration import Duration
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64
 
@@ -44,6 +42,7 @@ from vib_smoother_ros.nodes.common import (
     SENSOR_QOS,
     START_ERRORS,
     AdaptiveSubscription,
+    init,
     load_node_parameters,
     other_publishers,
     plain,
@@ -450,7 +449,9 @@ class SmootherNode(LifecycleNode):
 def main(argv: list[str] | None = None) -> int:
     """Console script ``smoother_node``."""
     args = sys.argv if argv is None else argv
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    refused = init('smoother_node', args)
+    if refused is not None:
+        return refused
     try:
         node = SmootherNode(args)
     except START_ERRORS as err:
