@@ -185,7 +185,7 @@ def test_a_malformed_move_is_refused_whole():
     with pytest.raises(codec.DecodeError, match="'bogus', neither an axis"):
         moves(['linear.x', 'bogus'], [1.0, 2.0])
     # live review: one axis named eight times made eight long plans in one tick (a 2 s stall)
-    with pytest.raises(codec.DecodeError, match='names linear.x more than once'):
+    with pytest.raises(codec.DecodeError, match=r'names linear\.x more than once'):
         moves(['linear.x', 'linear.y', 'trolley'], [1.0, 2.0, 3.0], {0: 'trolley'})
 
 

@@ -374,7 +374,7 @@ def test_a_live_placement_that_stretches_the_kernel_is_refused():
     (P = 96) on the mode: a 1380 s kernel at 25 m that held every tick 14 ms, so the node fell
     behind and stalled.  A placement more than twice as long is refused with the way out; the
     same damping on a fixed frequency (no placement) and a moderate one are accepted."""
-    with pytest.raises(ConfigError, match='times as long.*two-piece'):
+    with pytest.raises(ConfigError, match=r'times as long.*two-piece'):
         SmootherConfig.from_mapping({'shaper': 'three-piece', 'damping_ratio': 0.3})
     fixed = SmootherConfig.from_mapping({'shaper': 'three-piece', 'damping_ratio': 0.3,
                                          'tuning': 'frequency', 'frequency_hz': 0.2})

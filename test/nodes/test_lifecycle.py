@@ -227,3 +227,33 @@ def test_spin_sends_the_final_zero_when_a_callback_raises(domain):
             signal.signal(s, handler)
     assert exits == ['final zero']
     assert not ctx.ok()
+
+
+@pytest.mark.ros
+def test_a_shutdown_while_moving_stops_shaped_then_exits(ros, procs):
+    """Live review: a lifecycle shutdown from active at 0.5 m/s stepped the output to zero at
+    once.  It runs the shaped stop first, as a signal does: every change within the slew bound
+    (a few ticks' worth for late ticks), the last command zero, then the process ends."""
+    proc = procs.start('smoother_node', '-p', 'cable_length_m:=1.0',
+                       '-p', 'max_acceleration:=[0.5,0.5,0.5,0.5,0.5,0.5]', name='smoother')
+    out = []
+    ros.node.create_subscription(Twist, 'cmd_vel_smoothed', lambda m: out.append(m.linear.x),
+                                 RELIABLE)
+    cmd = ros.node.create_publisher(Twist, 'cmd_vel', 10)
+    lc = Lifecycle(ros, 'smoother')
+    ros.wait_matched(cmd)
+    move = Twist()
+    move.linear.x = 0.5
+    for _ in range(150):
+        cmd.publish(move)
+        ros.spin_for(0.02)
+    assert out[-1] > 0.3
+    start = len(out)
+    assert lc.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
+    ros.spin_until(lambda: proc.poll() is not None, 30.0, 'the process to end')
+    ros.spin_for(0.2)
+    stop = np.array(out[start - 1:])
+    assert stop.size > 100  # a stop of seconds, not one zero
+    assert stop[-1] == 0.0
+    assert np.abs(np.diff(stop)).max() <= 5 * 1.1 * 0.5 / 100
+    assert proc.returncode == 0

@@ -322,7 +322,8 @@ def test_a_params_file_rcl_cannot_parse_is_one_line(procs, tmp_path, exe, conten
     if content is not None:
         path.write_text(content)
     text = procs.start_error(exe, '--params-file', str(path))
-    assert words in text and str(path) in text
+    assert words in text
+    assert str(path) in text
     assert len(text.strip().splitlines()) == 1
 
 

@@ -219,10 +219,11 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
     """Spin with the EventsExecutor until SIGINT/SIGTERM or a lifecycle ``shutdown`` transition
     (state finalized), then shut down cleanly and return 0.
 
-    ``on_signal`` is called on the first signal; if it returns True the node keeps spinning
-    (a shaped stop in progress) until it returns True no more -- it is called again every spin --
-    or a second signal arrives.  ``on_exit`` runs last, before the node is destroyed, also when a
-    callback raised (the smoother's final zero: the drive must not keep the last command).
+    ``on_signal`` is called on the first signal, or once the node is finalized; if it returns
+    True the node keeps spinning (a shaped stop in progress) until it returns True no more -- it
+    is called again every spin -- or a second signal arrives.  ``on_exit`` runs last, before the
+    node is destroyed, also when a callback raised (the smoother's final zero: the drive must not
+    keep the last command).
     """
     signals: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -231,8 +232,9 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
     executor.add_node(node)
     try:
         try:
-            while rclpy.ok(context=node.context) and not _finalized(node):
-                if signals and (len(signals) > 1 or on_signal is None or not on_signal()):
+            while rclpy.ok(context=node.context):
+                ending = bool(signals) or _finalized(node)
+                if ending and (len(signals) > 1 or on_signal is None or not on_signal()):
                     break
                 executor.spin_once(timeout_sec=0.05)
         finally:

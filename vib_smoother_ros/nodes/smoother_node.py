@@ -7,11 +7,12 @@ at ``rate_hz`` ticks it and publishes what it returns (:mod:`vib_smoother_ros.me
 Lifecycle (nav2's pattern): *configure* validates the parameters and builds the driver, the
 publishers and subscriptions; *activate* starts ticking and publishing; *deactivate* halts the
 engine -- a shaped stop to zero within the limits -- and stops publishing once it has drained;
-*cleanup* and *shutdown* release everything but the declared parameters.  With ``autostart``
+*cleanup* and *shutdown* release everything but the declared parameters (a shutdown while the
+output moves runs the shaped stop first, as a signal does).  With ``autostart``
 (default) the node configures and activates itself, so ``ros2 run`` needs no lifecycle manager.
 
-Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for at
-most ``SHUTDOWN_STOP_S``, then publishes a final zero (acknowledged within ``FINAL_ACK_S``)
+Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for as
+long as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within ``FINAL_ACK_S``)
 and exits 0; a second signal ends it at once (the final zero is then a step if the crane was
 still moving).  A restarted node begins at zero output while the drive may still hold the last
 command of the previous run: diagnostics report the start (WARN ``restarted``) for
@@ -57,7 +58,7 @@ if TYPE_CHECKING:
 
     from rclpy.parameter import Parameter
 
-SHUTDOWN_STOP_S: Final = 10.0  # a signal leaves this long for the shaped stop
+SHUTDOWN_MARGIN_S: Final = 2.0  # an exit waits this much longer than the shaped stop needs
 FINAL_ACK_S: Final = 1.0  # the final zero waits this long for its acknowledgements
 _ENGINE: Final = frozenset(s.name for s in SPECS)
 
@@ -203,7 +204,13 @@ class SmootherNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """As cleanup."""
+        """As cleanup; while the output still moves, the shaped stop runs first, as on a signal
+        (:meth:`on_signal`), and the process ends once it has drained, with the final zero."""
+        driver = self._driver
+        if driver is not None and self._publishing and not driver.engine.idle:
+            driver.halt(True)
+            self._stopping = True
+            return TransitionCallbackReturn.SUCCESS
         self._release()
         return TransitionCallbackReturn.SUCCESS
 
@@ -418,16 +425,26 @@ class SmootherNode(LifecycleNode):
 
     # -------------------------------------------------------------- shutdown
     def on_signal(self) -> bool:
-        """First signal: halt and keep spinning while the shaped stop runs (True), at most
-        ``SHUTDOWN_STOP_S``."""
+        """First signal, or a shutdown while moving: halt and keep spinning while the shaped
+        stop runs (True), for as long as it needs (:meth:`_stop_time_s`) and
+        ``SHUTDOWN_MARGIN_S``."""
         driver = self._driver
         if driver is None or not self._publishing or driver.engine.idle:
             return False
         if self._stop_deadline is None:
             driver.halt(True)
-            self._stop_deadline = time.monotonic() + SHUTDOWN_STOP_S
-            self.get_logger().info('signal: shaped stop before exiting')
+            need = self._stop_time_s(driver)
+            self._stop_deadline = time.monotonic() + need + SHUTDOWN_MARGIN_S
+            self.get_logger().info(f'shaped stop before exiting (about {need:.3g} s)')
         return time.monotonic() < self._stop_deadline
+
+    @staticmethod
+    def _stop_time_s(driver: Driver) -> float:
+        """The longest the shaped stop takes from now [s]: each axis ramps its command to zero
+        at its acceleration limit, then its kernel settles."""
+        limits = driver.config.max_acceleration
+        return max(abs(v) / a + axis.duration_s for v, a, axis in zip(
+            driver.engine.output, limits, driver.engine.status().axes, strict=True))
 
     def publish_final_zero(self) -> None:
         """Send one zero command when the command path ends while publishing (exit, cleanup,
