@@ -534,6 +534,16 @@ def test_play_record_takes_the_bag_folder_not_a_file_name(tmp_path):
     assert not (tmp_path / 'rec.mcap').exists()
 
 
+def test_replay_output_takes_the_bag_folder_not_a_file_name(tmp_path):
+    """Walkthrough finding: replay --output q.mcap wrote a folder q.mcap holding q.mcap.mcap
+    (play refused the same name): refused the same way, before any work."""
+    proc = cli('replay', ROOT / 'bags' / 'full_speed', '--params',
+               ROOT / 'config' / 'bridge_crane.yaml', '--output', tmp_path / 'q.mcap')
+    assert proc.returncode == 2
+    assert 'without .mcap' in proc.stderr
+    assert not (tmp_path / 'q.mcap').exists()
+
+
 def test_simulate_writes_state_and_plot(tmp_path):
     """simulate: state CSV with time, joint positions and rates, the swing, and a PNG."""
     src = tmp_path / 'cmd.csv'

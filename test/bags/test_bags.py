@@ -79,7 +79,7 @@ def test_replay_every_fixture_deterministically(bag, tmp_path):
         assert m['peak_swing_rad'] >= m['residual_swing_rad']
 
 
-def test_replay_keeps_the_swing_small_and_report_plots(tmp_path):
+def test_replay_keeps_the_swing_small_and_report_plots(tmp_path, monkeypatch):
     """full_speed through the bridge crane: residual swing below 1 mrad; the plot is written."""
     out = tmp_path / 'fs'
     replay(ROOT / 'bags' / 'full_speed', ROOT / 'config' / 'bridge_crane.yaml', out,
@@ -90,6 +90,17 @@ def test_replay_keeps_the_swing_small_and_report_plots(tmp_path):
     proc = cli('report', str(out), '--plot', str(png))
     assert proc.returncode == 0, proc.stderr
     assert png.read_bytes()[:4] == b'\x89PNG'
+    # walkthrough finding: the operator's envelope had no edge, so on a short bag (min = max in
+    # every bin) the legend named a command the plot did not draw
+    import matplotlib.figure
+
+    from vib_smoother_ros.bags.report import plot_report
+    saved = []
+    monkeypatch.setattr(matplotlib.figure.Figure, 'savefig', lambda fig, *a, **k: saved.append(fig))
+    plot_report(rep, tmp_path / 'x.png')
+    operator = next(c for c in saved[0].axes[0].collections
+                    if c.get_label().startswith('operator'))
+    assert operator.get_linewidth()[0] > 0
 
 
 def test_report_reduction_against_an_unshaped_reference(tmp_path):

@@ -416,7 +416,7 @@ def model_swing(t: FloatArray, velocity: FloatArray, frequency_hz: FloatArray,
     between samples the state evolves exactly (matrix exponential at that sample's frequency).
     For a pendulum :math:`k = \omega^2/g = 1/\ell`, and a hoist pumps the swing with
     :math:`p = 2\dot\ell/\ell` (from :math:`\tfrac{d}{dt}(\ell^2\dot\theta) = -g\ell\theta
-    - \ell a`, docs/theory.md 6.1): hauling in grows the angle as :math:`\ell^{-3/4}`."""
+    - \ell a`, docs/theory.md 7): hauling in grows the angle as :math:`\ell^{-3/4}`."""
     dt = np.diff(t, append=t[-1])
     pump = np.zeros(t.size) if pumping is None else pumping
     # one transition matrix per distinct (frequency, step, pumping), to the precision they matter

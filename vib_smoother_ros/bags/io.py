@@ -15,7 +15,7 @@ CRC checked), in the order rosbags gives: log time, then file order.  That is ab
 faster than rosbags' general reader; any other layout (compressed or overlapping chunks, split
 files, no summary) goes through rosbags.
 
-Writing never loses data (README, "Outputs"):
+Writing never loses data (README, "Command line", the rules every command follows):
 
 * an existing output is refused unless ``overwrite`` is given, and then only a rosbag2 directory
   is replaced, never any other file or folder;

@@ -285,9 +285,9 @@ def plot_report(rep: Report, path: str | Path) -> None:
     fig, axs = plt.subplots(len(heights), 1, figsize=(12, 2.6 * sum(heights) + 1.2),
                             height_ratios=heights, sharex=not many)
     ax_cmd, ax_sw = axs[0], axs[1]
-    for i, ser in rep.operator.items():
+    for i, ser in rep.operator.items():  # its edge drawn: an envelope of min = max is a line
         t, lo, hi = ser.arrays()
-        ax_cmd.fill_between(t, lo, hi, step='mid', color='k', alpha=0.35, lw=0,
+        ax_cmd.fill_between(t, lo, hi, step='mid', color='k', alpha=0.35, lw=1.0,
                             label=f'operator {AXES[i]}')
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
     for j, r in enumerate(rep.runs):

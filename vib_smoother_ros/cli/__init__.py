@@ -1,4 +1,5 @@
-"""The ``vib-smoother`` command line (no ROS): design, sensitivity, filter, simulate.
+"""The ``vib-smoother`` command line (no ROS but ``play`` and ``view``): its subcommands are
+registered in :mod:`.main`.
 
 :func:`run` is the console script: it imports the command line (numpy, scipy, rosbags: about a
 second) inside its own guard, so a Ctrl-C during start-up exits 130 with one line, like one

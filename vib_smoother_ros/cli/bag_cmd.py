@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from vib_smoother_ros.cli.common import (
@@ -11,6 +10,7 @@ from vib_smoother_ros.cli.common import (
     add_max_gap_argument,
     add_output_arguments,
     add_params_argument,
+    bag_output,
     json_text,
     max_gap_s,
     plot_file,
@@ -63,6 +63,7 @@ def run_replay(args: argparse.Namespace) -> None:
     from vib_smoother_ros.bags.replay import replay
 
     gap = max_gap_s(args)
+    bag_output(args.output, '--output')
     with progress_bar(args, 'replay') as bar:
         s = replay(args.bag, args.params, args.output, plant_model=args.plant,
                    overwrite=args.overwrite, max_gap_s=gap, progress=bar)
@@ -97,9 +98,9 @@ def run_play(args: argparse.Namespace) -> None:
         raise CliError(f'--rate must be positive, got {args.rate}')
     if args.topics and not args.record:
         raise CliError('--topics names what to record: give --record OUT_BAG as well')
-    if args.record and Path(args.record).suffix == '.mcap':
-        raise CliError(f'--record {args.record}: names the bag folder, without .mcap (OUT_BAG.mcap '
-                       'is the single-file copy written next to it)')
+    if args.record:
+        bag_output(args.record, '--record', ' (OUT_BAG.mcap is the single-file copy written next '
+                   'to it)')
     remap = {}
     for item in args.remap:
         src, sep, dst = item.partition(':=')

@@ -103,6 +103,14 @@ def offline_overrides() -> dict[str, float]:
             'length_timeout_s': 0.0}
 
 
+def bag_output(path: str, option: str, note: str = '') -> str:
+    """Check the name of a bag to write: it names the rosbag2 folder, so it has no ``.mcap``
+    suffix (``X.mcap`` became a folder holding ``X.mcap.mcap``)."""
+    if Path(path).suffix == '.mcap':
+        raise CliError(f'{option} {path}: names the bag folder, without .mcap{note}')
+    return path
+
+
 def add_rate_argument(p: argparse.ArgumentParser, what: str, *, params: bool = False) -> None:
     """``--rate HZ``, in the range of the smoother's ``rate_hz`` (default: its default, or the
     params file's with ``params``)."""

@@ -1,4 +1,5 @@
-"""What both nodes share: QoS, parameter declaration from the tables, spinning and shutdown."""
+"""What the nodes, the player and the view share: QoS, parameter declaration from the tables,
+start-up errors, spinning and shutdown."""
 
 from __future__ import annotations
 
