@@ -243,3 +243,11 @@ def test_a_command_topic_of_another_type_is_refused(crane_bag):
     p = cli('identify', bag, '--command-topic', '/joint_states')
     assert p.returncode == 2
     assert p.stderr.count('\n') == 1, p.stderr
+
+
+def test_an_axis_whose_swing_the_bag_lacks_is_refused(crane_bag):
+    """Walkthrough finding: ``--axis angular.z`` on a bridge crane's bag fell back to swing_x and
+    reported the trolley's swing as the slew's; it names the joints it looked for instead."""
+    bag, _ = crane_bag
+    with pytest.raises(IdentifyError, match='no joint swing_tangential or tip_deflection'):
+        identify([bag], axis='angular.z')

@@ -59,7 +59,7 @@ LENGTH_STEADY_M: Final = 0.05  # the cable may wander this much (+0.5 %) within 
 DISTINCT_LENGTHS_M: Final = 0.2  # lengths this far apart count as different
 DEFAULT_JOINTS: Final = {'linear.x': ('swing_x', 'wall_elevation_x'),
                          'linear.y': ('swing_y', 'wall_elevation_y'),
-                         'angular.z': ('swing_tangential', 'tip_deflection', 'swing_x')}
+                         'angular.z': ('swing_tangential', 'tip_deflection')}
 INPUT_LAGS_S: Final = (0.0, 0.1, 0.3, 1.0, 3.0)  # candidate lags of the drive or vehicle [s]
 HOIST_STILL_MPS: Final = 0.02  # a cable rate below this is noise: no pumping in the rating model
 IMU_COMPONENT: Final = {'linear.x': 1, 'linear.y': 0, 'angular.z': 2}
@@ -260,13 +260,13 @@ class _JointReader:
         return float(pos[index])
 
     def _index(self, names: list[str]) -> int:
-        choices = (self.joint,) if self.joint else DEFAULT_JOINTS.get(self.axis, ('swing_x',))
+        choices = (self.joint,) if self.joint else DEFAULT_JOINTS.get(self.axis, ())
         for c in choices:
             if c in names:
                 return names.index(c)
-        raise IdentifyError(f'{self.bag}: the swing JointState has no joint '
-                            f'{" or ".join(choices)} (has {", ".join(names)}); name it with '
-                            '--swing-topic TOPIC:JOINT')
+        wanted = ' or '.join(choices) or f'known to swing with {self.axis}'
+        raise IdentifyError(f'{self.bag}: the swing JointState has no joint {wanted} (has '
+                            f'{", ".join(names)}); name it with --swing-topic TOPIC:JOINT')
 
 
 def free_segments(t_command: FloatArray, command: FloatArray, t_end: float
