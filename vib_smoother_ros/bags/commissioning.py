@@ -23,6 +23,7 @@ import numpy as np
 
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, open_writer
+from vib_smoother_ros.bags.scenarios import START_NS
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver
 from vib_smoother_ros.params import ParamError
@@ -32,7 +33,6 @@ from vib_smoother_ros.types import AXES, NS_PER_S
 if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence
 
-START_NS = 1_700_000_000_000_000_000
 HOIST_MPS = 0.5
 SENSED = ('swing', 'tip_deflection', 'wall_elevation')  # joints a sensor measures, noisily
 

@@ -36,7 +36,7 @@ import numpy as np
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages
 from vib_smoother_ros.plants.base import swing_of
-from vib_smoother_ros.plants.metrics import move_metrics, reduction
+from vib_smoother_ros.plants.metrics import MOVING, move_metrics, reduction
 from vib_smoother_ros.types import AXES, NS_PER_S
 
 if TYPE_CHECKING:
@@ -45,7 +45,6 @@ if TYPE_CHECKING:
 MERGE_GAP_S: Final = 2.0
 REFERENCE: Final = '/raw'
 PLOT_BINS: Final = 1500  # decimated series per run for the plot (min/max per bin)
-_EPS: Final = 1e-9
 
 
 @dataclass(slots=True)
@@ -178,7 +177,7 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
                 progress(min(1.0, seen / max(count, 1)))
             if m.topic == '/cmd_vel':
                 vec = vector(m.data, op_type)
-                if any(abs(v) > _EPS for v in vec):
+                if any(abs(v) > MOVING for v in vec):
                     if math.isnan(state['start']) or t - released_by(t) >= MERGE_GAP_S:
                         close(t, t)
                         state['start'] = t

@@ -21,14 +21,14 @@ import numpy as np
 
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, open_writer
+from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
     from vib_smoother_ros.types import FloatArray
 
 CMD_HZ = 20.0
 LENGTH_HZ = 10.0
-_NS = 1_000_000_000
-START_NS = 1_700_000_000 * _NS  # a fixed epoch: bags are byte-identical run to run
+START_NS = 1_700_000_000 * NS_PER_S  # a fixed epoch: bags are byte-identical run to run
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,9 +134,10 @@ def write_scenario(s: Scenario, out_dir: Path, *, overwrite: bool = False) -> Pa
         w.set_metadata('vib_smoother.config', s.config)
         w.set_metadata('vib_smoother.description', s.description)
         events: list[tuple[int, str, object]] = [
-            (START_NS + round(k * _NS / CMD_HZ), '/cmd_vel', c) for k, c in enumerate(s.commands)]
+            (START_NS + round(k * NS_PER_S / CMD_HZ), '/cmd_vel', c)
+            for k, c in enumerate(s.commands)]
         if s.lengths is not None:
-            events += [(START_NS + round(k * _NS / LENGTH_HZ), '/cable_length', x)
+            events += [(START_NS + round(k * NS_PER_S / LENGTH_HZ), '/cable_length', x)
                        for k, x in enumerate(s.lengths)]
         events.sort(key=lambda e: (e[0], e[1]))
         for stamp, topic, value in events:

@@ -29,6 +29,7 @@ import numpy as np
 from vib_smoother_ros.params import param
 from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints
 from vib_smoother_ros.plants.kernels import LinkModes
+from vib_smoother_ros.plants.simulate import DEFAULT_STEP_S
 
 if TYPE_CHECKING:
     from vib_smoother_ros.types import FloatArray
@@ -78,7 +79,7 @@ class FlexibleLink(Compiled):
         self.two = params.link_model == 'coupled_duffing'
         self.eps = 0.0 if params.link_model == 'linear' else params.epsilon
         f_top = max(params.frequency_hz, params.frequency2_hz if self.two else 0.0)
-        self.max_step_s = min(0.005, 1.0 / (400.0 * f_top))  # RK4 substep: 400 per period
+        self.max_step_s = min(DEFAULT_STEP_S, 1.0 / (400.0 * f_top))  # RK4 substep: 400 per period
         self.kernel = LinkModes(
             params.drive_time_constant_s, params.drive_max_acceleration, self.two, self.w1,
             self.w2, params.damping_ratio, params.damping2_ratio, params.participation_m,

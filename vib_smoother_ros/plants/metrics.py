@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 
 RESIDUAL_WINDOW_S: Final = 30.0
 SETTLE_TOLERANCE: Final = 0.005  # [rad, or m]
-_EPS: Final = 1e-9
+MOVING: Final = 1e-9  # a command component above this [m/s or rad/s] is a move
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,7 +65,7 @@ def move_metrics(t: FloatArray, command: FloatArray, t_swing: FloatArray, swing:
     if t.size < 3 or ts.size < 3:
         return None
     mag = np.linalg.norm(cmd, axis=1)
-    active = np.flatnonzero(mag > _EPS)
+    active = np.flatnonzero(mag > MOVING)
     last = int(active[-1]) if active.size else 0
     rest = float(t[last + 1]) if last + 1 < t.size else float(t[-1])
     start = float(t[active[0]]) if start_s is None and active.size else float(start_s or 0.0)

@@ -43,6 +43,7 @@ from vib_smoother_ros.plants.kernels import (
     LinkSlosh,
     TankModes,
 )
+from vib_smoother_ros.plants.simulate import DEFAULT_STEP_S
 from vib_smoother_ros.types import G
 
 if TYPE_CHECKING:
@@ -164,7 +165,7 @@ class SloshingTank(Compiled):
                          for m in (self.modes[0], self.modes[n]))
         self.state_labels = ('trolley', 'bridge', 'trolley_v', 'bridge_v', *(
             f'{c}_{ax}{k}' for ax in 'xy' for k in range(1, n + 1) for c in ('q', 'q_rate')))
-        self.max_step_s = min(0.005, 2 * math.pi / max(m.omega for m in self.modes) / 100)
+        self.max_step_s = min(DEFAULT_STEP_S, 2 * math.pi / max(m.omega for m in self.modes) / 100)
         self.kernel = TankModes(p.drive_time_constant_s, p.drive_max_acceleration, p.planar, n,
                                 p.slosh_damping_ratio, np.array([m.omega for m in self.modes]),
                                 np.array([m.gamma for m in self.modes]), *self.eps)
@@ -406,7 +407,7 @@ class LinkSloshing(Compiled, _SloshPendulum):
         self.c_s = 2 * p.slosh_damping_ratio * mode.omega * self.m_s * self.l_s**2
         self.f_w = self.m_b * p.participation_m + self.m_s * p.tip_radius_m
         self.f_phi = self.m_s * self.l_s * p.tip_radius_m
-        self.max_step_s = min(0.005, 2 * math.pi / max(self.linear_frequencies()) / 200)
+        self.max_step_s = min(DEFAULT_STEP_S, 2 * math.pi / max(self.linear_frequencies()) / 200)
         self.kernel = LinkSlosh(p.drive_time_constant_s, p.drive_max_acceleration, self.m_b,
                                 self.k_b, self.c_b, self.m_s, self.l_s, self.c_s, self.f_w,
                                 self.f_phi)
