@@ -189,6 +189,16 @@ def test_a_stall_names_the_moves_it_cancels():
     assert not d.engine.moving_axes()
 
 
+def test_an_event_is_warned_for_ten_seconds_not_twenty():
+    """Live review: WARN 'restarted' lasted about 19 s: each report within the 10 s renewed the
+    event's time, so it stayed another 10 s after the last.  It ends 10 s after the event."""
+    d = driver()
+    d.note(0, 'restarted: the output began at zero')
+    for s in (1, 5, 9.9):
+        assert 'restarted' in engine_entry(d.diagnostics(round(s * 1e9))).message
+    assert 'restarted' not in engine_entry(d.diagnostics(round(10.5 * 1e9))).message
+
+
 def test_an_engine_fault_ramps_the_last_output_to_zero(monkeypatch):
     """If the engine raised, the driver ramps its last output to zero at the acceleration limit:
     never a step, never held; the fault is counted and reported ERROR."""

@@ -425,8 +425,9 @@ class Driver:
             if refused[1] > self._refused[1]:
                 self._recent['moves'] = (now_ns, status.last_refusal)
             self._refused = refused
-        if now_ns < st.warn_until_ns:
-            self._recent['event'] = (now_ns, st.warn_why)
+        if now_ns < st.warn_until_ns:  # kept from the event's own time, not from this report
+            self._recent['event'] = (st.warn_until_ns - round(EVENT_WARN_S * NS_PER_S),
+                                     st.warn_why)
         for key, (since, why) in list(self._recent.items()):
             if 0 <= now_ns - since <= EVENT_WARN_S * NS_PER_S:
                 found.append((WARN, why))
