@@ -289,6 +289,13 @@ def test_filter_params_gives_the_replays_samples(tmp_path, config):
     np.testing.assert_allclose(filt['linearx'][:n], [v for _, v in rep[:n]], atol=1e-9)
 
 
+def test_sensitivity_refuses_an_unknown_compare_name_without_a_plot():
+    """Walkthrough finding: --compare zz was refused only with --plot; it is refused always."""
+    proc = cli('sensitivity', 'zv', '--frequency', '1', '--compare', 'zz')
+    assert proc.returncode == 2
+    assert "--compare: unknown shaper 'zz'" in proc.stderr
+
+
 def test_filter_options_override_only_what_they_name(tmp_path):
     """filter --params FILE with a shaper or a cable length keeps the file's damping, vtol,
     derivatives and rigging offset: options not given take nothing from their defaults (they

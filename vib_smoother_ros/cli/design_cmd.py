@@ -20,6 +20,7 @@ from vib_smoother_ros.cli.common import (
 )
 from vib_smoother_ros.engine.config import ConfigError, check_rate
 from vib_smoother_ros.shaping.analysis import insensitivity_band, sensitivity_curve
+from vib_smoother_ros.shaping.designs import SHAPER_NAMES
 from vib_smoother_ros.shaping.discretize import fir_taps, taps_delay_s
 
 if TYPE_CHECKING:
@@ -88,6 +89,9 @@ def run_sensitivity(args: argparse.Namespace) -> None:
     if not 1.0 < args.max_ratio <= 50.0:
         raise CliError(f'--max-ratio must be in (1, 50], got {args.max_ratio}')
     plot_file(args.plot, overwrite=args.overwrite)
+    unknown = [n for n in args.compare.split(',') if n and n not in SHAPER_NAMES]
+    if unknown:
+        raise CliError(f'--compare: unknown shaper {unknown[0]!r}; valid: {" ".join(SHAPER_NAMES)}')
     kernel = kernel_from_args(args)
     try:
         band = insensitivity_band(kernel, level=args.level, max_ratio=args.max_ratio)
