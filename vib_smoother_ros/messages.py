@@ -41,9 +41,15 @@ STOP_POSITION: Final = 'stop_position'
 DIAGNOSTICS: Final = '/diagnostics'
 JOINT_STATES: Final = 'joint_states'
 CABLE_LENGTH: Final = 'cable_length'
+CABLE_LENGTH_2: Final = 'cable_length_2'
+COMMAND: Final = 'cmd_vel'
+ESTOP: Final = 'estop'
+MOVE_BY: Final = 'move_by'
+MOVE_TO: Final = 'move_to'
 PAYLOAD_POSE: Final = 'payload_pose'
-INPUTS: Final = {'cmd_vel': 'command', 'cable_length': 'length', 'cable_length_2': 'length',
-                 'estop': 'estop', 'joint_states': 'joints', 'move_by': 'move', 'move_to': 'move'}
+CLOCK_TOPIC: Final = '/clock'
+INPUTS: Final = {COMMAND: 'command', CABLE_LENGTH: 'length', CABLE_LENGTH_2: 'length',
+                 ESTOP: 'estop', JOINT_STATES: 'joints', MOVE_BY: 'move', MOVE_TO: 'move'}
 """smoother_node's input topics and the driver input each becomes."""
 INPUT_TYPES: Final = {'length': codec.FLOAT64, 'estop': codec.BOOL, 'joints': codec.JOINT_STATE,
                       'move': codec.JOINT_STATE}

@@ -139,7 +139,7 @@ class PlantNode(LifecycleNode):
                       messages.PAYLOAD_POSE: self.create_publisher(PoseStamped,
                                                                     messages.PAYLOAD_POSE, 10)}
         self._diag = self.create_publisher(DiagnosticArray, messages.DIAGNOSTICS, 10)
-        self._clock_pub = (self.create_publisher(Clock, '/clock', 10)
+        self._clock_pub = (self.create_publisher(Clock, messages.CLOCK_TOPIC, 10)
                        if self._settings.publish_clock else None)
         self._entities = [*self._pubs.values(), self._diag,
                           self.create_subscription(TwistStamped if self._stamped else Twist,

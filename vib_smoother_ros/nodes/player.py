@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from vib_smoother_ros import codec
+from vib_smoother_ros import codec, messages
 from vib_smoother_ros.bags.io import (
     BagError,
     BagWriter,
@@ -191,7 +191,7 @@ def play(bag: str | Path, *, rate: float = 1.0, clock: bool = False,
                 pubs[topic] = node.create_publisher(cls, out, KEEP_ALL)
                 node.echo(out, cls)
                 result.published[out] = 0
-            clock_pub = node.create_publisher(Clock, '/clock', 10) if clock else None
+            clock_pub = node.create_publisher(Clock, messages.CLOCK_TOPIC, 10) if clock else None
             _wait_for_graph(node, executor, pubs, record_topics, stop, discovery_timeout_s)
             start = time.monotonic()
             t0: int | None = None

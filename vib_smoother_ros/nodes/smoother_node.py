@@ -104,7 +104,7 @@ class SmootherNode(LifecycleNode):
         self.add_post_set_parameters_callback(self._apply_params)
         self._guard_transitions()
         # for the node's whole life: an e-stop while unconfigured latches the next configure
-        self._estop_sub = AdaptiveSubscription(self, Bool, 'estop', self._on_estop)
+        self._estop_sub = AdaptiveSubscription(self, Bool, messages.ESTOP, self._on_estop)
         if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
@@ -152,16 +152,16 @@ class SmootherNode(LifecycleNode):
         self._diag_pub = self.create_publisher(DiagnosticArray, messages.DIAGNOSTICS, 10)
         self._extra = [
             self._pub, self._stop_pub, self._diag_pub,
-            self.create_subscription(self._msg, 'cmd_vel', self._on_cmd_vel, COMMAND_QOS,
+            self.create_subscription(self._msg, messages.COMMAND, self._on_cmd_vel, COMMAND_QOS,
                                      raw=True),
-            self.create_subscription(Float64, 'cable_length',
+            self.create_subscription(Float64, messages.CABLE_LENGTH,
                                      lambda d: self._on_length(d, 0), SENSOR_QOS, raw=True),
-            self.create_subscription(Float64, 'cable_length_2',
+            self.create_subscription(Float64, messages.CABLE_LENGTH_2,
                                      lambda d: self._on_length(d, 1), SENSOR_QOS, raw=True),
-            self.create_subscription(JointState, 'move_by',
+            self.create_subscription(JointState, messages.MOVE_BY,
                                      lambda d: self._on_move(d, absolute=False), COMMAND_QOS,
                                      raw=True),
-            self.create_subscription(JointState, 'move_to',
+            self.create_subscription(JointState, messages.MOVE_TO,
                                      lambda d: self._on_move(d, absolute=True), COMMAND_QOS,
                                      raw=True)]
         if self._stop_pos_pub is not None:
@@ -318,7 +318,7 @@ class SmootherNode(LifecycleNode):
     def _on_move(self, data: bytes, *, absolute: bool) -> None:
         if self._driver is None:
             return
-        topic = 'move_to' if absolute else 'move_by'
+        topic = messages.MOVE_TO if absolute else messages.MOVE_BY
         try:
             moves = list(messages.move_events(self._now_ns(), data, absolute=absolute,
                                               feedback=self._settings.feedback()))
