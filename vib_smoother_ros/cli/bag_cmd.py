@@ -9,6 +9,7 @@ from vib_smoother_ros.cli.common import (
     CliError,
     add_max_gap_argument,
     add_output_arguments,
+    add_overwrite_argument,
     add_params_argument,
     bag_output,
     json_text,
@@ -54,7 +55,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help='bag topics to publish (default: all)')
     p.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO',
                    help='publish a bag topic under another name')
-    p.add_argument('--overwrite', action='store_true', help='replace an existing recording')
+    add_overwrite_argument(p)
     p.set_defaults(func=run_play)
 
 
