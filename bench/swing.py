@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vib_smoother_ros.engine.config import SmootherConfig
+from vib_smoother_ros.engine.config import MAX_STOP_S, SmootherConfig
 from vib_smoother_ros.engine.driver import Driver, run_commands
 from vib_smoother_ros.plants.base import loop_time_constant_s, modes
 from vib_smoother_ros.plants.metrics import move_metrics
@@ -88,7 +88,8 @@ def _run(case: Case, actual_scale: float, shaper: str, f_design: float, kind: st
     plant = make_plant(case.plant, params)
     values: dict[str, object] = {
         'shaper': shaper, 'tuning': 'frequency', 'frequency_hz': f_design, 'rate_hz': RATE,
-        'axes': list(case.axes), 'max_velocity': [5.0] * 6, 'max_acceleration': [accel] * 6,
+        'axes': list(case.axes), 'max_acceleration': [accel] * 6,  # speed: never the limit
+        'max_velocity': [min(5.0, accel * MAX_STOP_S)] * 6,
         'command_timeout_s': 1.0, 'min_length_m': 0.2, 'max_length_m': 60.0,
         'length_timeout_s': 0.0, 'max_length_rate_mps': 5.0}
     values.update(extra or {})

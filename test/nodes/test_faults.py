@@ -176,8 +176,9 @@ def test_changes_that_weaken_the_command_path_are_logged_and_warned(ros, procs):
     h.send(0.2, 0.5)
     ros.spin_until(lambda: level_of(h) == 1 and 'shaper none' in statuses(h).message, 5.0,
                    'WARN for shaper none')
-    set_params(Parameter('max_velocity', value=[100.0] * 6),
-               Parameter('max_acceleration', value=[50.0] * 6))
+    # one at a time, acceleration first: 100 m/s at 0.5 m/s^2 would take 200 s to stop (refused)
+    set_params(Parameter('max_acceleration', value=[50.0] * 6),
+               Parameter('max_velocity', value=[100.0] * 6))
     ros.spin_for(0.3)
     log = procs.log('smoother')
     assert "mode: 'shaping' -> 'bypass'" in log
