@@ -239,3 +239,15 @@ def test_the_move_profile_is_the_shortest_within_the_limits(distance, sign, vmax
     assert np.all(np.sign(p) == sign)
     assert np.all(np.abs(p) <= env * (1 + 1e-9) + 1e-12)
     assert math.fsum(samples) * dt == pytest.approx(d, rel=1e-12, abs=1e-15)
+
+
+def test_a_move_is_refused_while_halted():
+    """Mutation review: a move_by during a lifecycle deactivate (halt) would drive the crane; it
+    is refused with the reason, counted, and the output stays at zero."""
+    eng = engine()
+    eng.set_halt(True)
+    why = eng.move_by(0, 1.0)
+    assert 'halted' in why
+    assert eng.status().refused_moves == 1
+    out = [eng.tick(k * P)[0] for k in range(300)]
+    assert not any(out)

@@ -191,6 +191,55 @@ def test_estop_zeroes_at_once_latches_and_releases_only_on_zero():
     assert y[-1, 0] > 0.0
 
 
+def test_estop_release_needs_the_release_first_and_restarts_from_zero():
+    """Mutation review: a zero command while the e-stop is still engaged must not release it
+    (only a release, then a zero, does); and the release ramps up from zero within the limits,
+    never resuming the speed it had (the e-stop flushes every axis's history)."""
+    eng = make(cable_length_m=2.0, max_acceleration=[0.5] * 6)
+    run(eng, [0.8] * 1000)
+    eng.set_estop(True)
+    y = run(eng, [0.0] * 5 + [0.8] * 50, start=1000)  # a zero before the release
+    assert np.all(y == 0.0)
+    assert eng.status().latched
+    eng.set_estop(False)
+    y = run(eng, [0.0] + [0.8] * 300, start=1055)[:, 0]
+    assert not eng.status().latched
+    assert np.abs(np.diff(np.r_[0.0, y])).max() <= 1.1 * 0.5 / 100 + 1e-12
+    assert y[-1] > 0.0
+
+
+def test_the_timeout_acts_at_command_timeout_s():
+    """Mutation review: the lost-operator stop must start when the last command is
+    command_timeout_s old, not later."""
+    eng = make(cable_length_m=2.0, command_timeout_s=0.3, max_acceleration=[0.5] * 6)
+    run(eng, [0.8] * 1000)
+    last = 999 * 10_000_000
+    eng.tick(last + 300_000_000)
+    assert not eng.status().timed_out
+    eng.tick(last + 310_000_000)
+    assert eng.status().timed_out
+
+
+def test_commands_with_one_stamp_are_taken_in_arrival_order():
+    """Mutation review: two commands stamped alike (two per /clock step in sim time) are both
+    accepted and the later acts; only an earlier stamp is refused."""
+    eng = make(cable_length_m=2.0, axes=['linear.y'])
+    assert eng.set_command(0, [0.3, 0, 0, 0, 0, 0])
+    assert eng.set_command(0, [0.6, 0, 0, 0, 0, 0])
+    assert eng.tick(0)[0] == pytest.approx(0.6)  # linear.x passes through
+    assert eng.status().refused_stamps == 0
+
+
+def test_a_length_that_jumps_down_is_slewed_too():
+    """Mutation review: the slew of max_length_rate_mps holds both ways: 15 -> 3 m at 1 m/s is
+    14 m after a second, not 3 m at once."""
+    eng = make(cable_length_m=15.0, min_length_m=1.0, max_length_m=30.0,
+               max_length_rate_mps=1.0, length_timeout_s=0.0)
+    eng.set_length(0, 3.0)
+    run(eng, [0.0] * 100)
+    assert_allclose(eng.status().axes[0].length_m, 14.0, atol=0.011)
+
+
 def test_non_finite_and_backward_commands_are_refused_and_counted():
     """NaN/Inf commands are refused as a whole and counted; backwards stamps are refused."""
     eng = make(cable_length_m=2.0)
