@@ -189,6 +189,18 @@ def test_a_stall_names_the_moves_it_cancels():
     assert not d.engine.moving_axes()
 
 
+def test_one_missed_tick_is_counted_late():
+    """Mutation review: a call two periods after the last runs the tick it missed and counts it
+    (late_ticks 1); a call on its slot counts nothing."""
+    d = driver()
+    d.tick(0)
+    d.tick(P)
+    assert d.stats.late_ticks == 0
+    tick = d.tick(3 * P)
+    assert tick.ticks == 2
+    assert d.stats.late_ticks == 1
+
+
 def test_an_event_is_warned_for_ten_seconds_not_twenty():
     """Live review: WARN 'restarted' lasted about 19 s: each report within the 10 s renewed the
     event's time, so it stayed another 10 s after the last.  It ends 10 s after the event."""

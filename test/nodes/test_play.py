@@ -266,7 +266,7 @@ def test_a_record_topic_no_publisher_can_serve_is_not_lossless(ros, ros_env, tmp
     timer.cancel()
     stdout, stderr = p.communicate()
     assert p.returncode == 2, (stdout, stderr)
-    assert 'incompatible QoS, not recorded: /ext' in stdout
+    assert 'a publisher with incompatible QoS, its messages not recorded, on /ext' in stdout
     assert 'Found remap rule' not in stderr
     assert (tmp_path / 'run.v1.mcap').is_file()
     assert not (tmp_path / 'run.mcap').exists()

@@ -91,8 +91,8 @@ class PlayResult:
         rec = ', '.join(f'{t} {n}' for t, n in self.recorded.items()) or 'nothing'
         verdict = ('interrupted' if self.interrupted else
                    'lossless' if self.lossless else 'LOSS DETECTED')
-        unmatched = (f'; incompatible QoS, not recorded: {", ".join(sorted(self.unmatched))}'
-                     if self.unmatched else '')
+        unmatched = ('; a publisher with incompatible QoS, its messages not recorded, on '
+                     f'{", ".join(sorted(self.unmatched))}' if self.unmatched else '')
         return (f'played (published/echoed) {pub}; recorded {rec}; lost {self.lost}; written '
                 f'{self.written}{unmatched}; {self.seconds:.1f} s; {verdict}')
 
