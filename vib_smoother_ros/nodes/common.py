@@ -207,13 +207,6 @@ class AdaptiveSubscription:
                 self.msg_type, self.topic, self.callback, qos, raw=True,
                 event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
-    def destroy(self) -> None:
-        """Destroy both subscriptions."""
-        for s in (self.sub, self.base):
-            if s is not None:
-                self.node.destroy_subscription(s)
-        self.sub = None
-
 
 def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
          on_exit: Callable[[], None] | None = None) -> int:

@@ -12,8 +12,8 @@ output moves runs the shaped stop first, as a signal does).  With ``autostart``
 (default) the node configures and activates itself, so ``ros2 run`` needs no lifecycle manager.
 
 Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for as
-long as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within ``FINAL_ACK_S``)
-and exits 0; a second signal ends it at once (the final zero is then a step if the crane was
+long as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within
+``FINAL_ACK_S``) and exits 0; a second signal ends it at once (the final zero is then a step if the crane was
 still moving).  A restarted node begins at zero output while the drive may still hold the last
 command of the previous run: diagnostics report the start (WARN ``restarted``) for
 ``EVENT_WARN_S``.
