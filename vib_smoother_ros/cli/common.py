@@ -103,12 +103,11 @@ def offline_overrides() -> dict[str, float]:
             'length_timeout_s': 0.0}
 
 
-def bag_output(path: str, option: str, note: str = '') -> str:
+def bag_output(path: str, option: str, note: str = '') -> None:
     """Check the name of a bag to write: it names the rosbag2 folder, so it has no ``.mcap``
     suffix (``X.mcap`` became a folder holding ``X.mcap.mcap``)."""
     if Path(path).suffix == '.mcap':
         raise CliError(f'{option} {path}: names the bag folder, without .mcap{note}')
-    return path
 
 
 def add_rate_argument(p: argparse.ArgumentParser, what: str, *, params: bool = False) -> None:

@@ -61,7 +61,8 @@ def run_design(args: argparse.Namespace) -> None:
     taps = fir_taps(kernel, rate)
     out = {
         'shaper': kernel.name, 'frequency_hz': kernel.frequency_hz,
-        'damping': kernel.damping_ratio, 'vtol': design_point(args)['vtol'], 'duration_s': kernel.duration_s,
+        'damping': kernel.damping_ratio, 'vtol': design_point(args)['vtol'],
+        'duration_s': kernel.duration_s,
         'delay_s': kernel.delay_s, 'taps_delay_s': taps_delay_s(taps, rate), 'rate_hz': rate,
         'taps': taps.tolist(), **{k: v for k, v in kernel.notes.items() if k != 'v_tol'},
     }

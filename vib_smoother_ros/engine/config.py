@@ -39,8 +39,8 @@ from 1 m/s would have taken 11 days; live review, 2026-12-21)."""
 LIVE_MAX_SCALE: Final = 2.0
 """A design placed with a zero on the measured frequency (``live_point``) may be at most this
 many times as long as its design: the three-piece's upper zero moves out with damping (P = 1.33
-undamped, about 2 at damping 0.16, 96 at 0.30 for vtol 0.05), and at 0.30 its kernel was 1380 s long at
-25 m, 137 000 taps that held every tick 14 ms (found by a live review, 2026-12-21)."""
+undamped, about 2 at damping 0.16, 96 at 0.30 for vtol 0.05), and at 0.30 its kernel was 1380 s
+long at 25 m, 137 000 taps that held every tick 14 ms (found by a live review, 2026-12-21)."""
 
 
 class ConfigError(ValueError):

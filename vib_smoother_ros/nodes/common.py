@@ -6,7 +6,7 @@ from __future__ import annotations
 import importlib
 import signal
 import sys
-from typing import TYPE_CHECKING, Any, Final
+from typing import TYPE_CHECKING, Any, Final, TypeVar
 
 import rclpy
 from rcl_interfaces.msg import (
@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 
     from vib_smoother_ros.params import ParamSpec, Value
 
+N = TypeVar('N', bound='Node')
 COMMAND_QOS: Final = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 SENSOR_QOS: Final = qos_profile_sensor_data
 ANY_QOS: Final = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -246,29 +247,34 @@ def _finalized(node: Node) -> bool:
     return machine is not None and machine.current_state[1] == 'finalized'
 
 
-def init(program: str, args: list[str]) -> int | None:
-    """``rclpy.init`` with the node's command line: None, or 2 after one line when a params
-    file or rcl refuses it (rcl parses a ``--params-file`` before the package's loader: a
-    missing or malformed file was an RCLError traceback)."""
+START_ERRORS: Final = (ConfigError, ParamError, ParamsFileError, ParameterException)
+"""What a node's configuration raises at start-up: :func:`start` reports it."""
+
+
+def start(program: str, make: Callable[[list[str]], N], args: list[str]) -> N | int:
+    """``rclpy.init`` with the node's command line, then ``make(args)``: the node, or 2 after one
+    line when a params file, rcl or the node refuses the configuration (rcl parses a
+    ``--params-file`` before the package's loader: a missing or malformed file was an RCLError
+    traceback)."""
+    files = ros_args(args)[0]
     try:
-        for path in ros_args(args)[0]:
+        for path in files:
             read(path)  # the package's one line naming the file, before rcl logs its own
     except ParamsFileError as err:
-        return start_error(program, err)
+        return _start_error(program, err)
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as err:  # rclpy's RCLError
-        files = ', '.join(map(str, ros_args(args)[0])) or 'the command line'
-        print(f'{program}: invalid arguments ({files}): {err}'.splitlines()[0], file=sys.stderr)
+        where = ', '.join(map(str, files)) or 'the command line'
+        print(f'{program}: invalid arguments ({where}): {err}'.splitlines()[0], file=sys.stderr)
         return 2
-    return None
+    try:
+        return make(args)
+    except START_ERRORS as err:
+        return _start_error(program, err)
 
 
-START_ERRORS: Final = (ConfigError, ParamError, ParamsFileError, ParameterException)
-"""What a node's configuration raises at start-up: :func:`start_error` reports it."""
-
-
-def start_error(program: str, err: BaseException) -> int:
+def _start_error(program: str, err: BaseException) -> int:
     """Print one line for an unusable configuration at start-up and return 2."""
     print(f'{program}: invalid parameters: {err}'.splitlines()[0], file=sys.stderr)
     rclpy.try_shutdown()
@@ -279,17 +285,15 @@ __all__ = [
     'ANY_QOS',
     'COMMAND_QOS',
     'SENSOR_QOS',
-    'START_ERRORS',
     'AdaptiveSubscription',
     'ParamsFileError',
     'absolute_topic',
     'descriptor',
-    'init',
     'load_node_parameters',
     'message_class',
     'other_publishers',
     'plain',
     'spin',
-    'start_error',
+    'start',
     'to_ros',
 ]

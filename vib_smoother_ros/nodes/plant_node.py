@@ -58,11 +58,9 @@ from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN, Entry
 from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
-    START_ERRORS,
-    init,
     load_node_parameters,
     spin,
-    start_error,
+    start,
 )
 from vib_smoother_ros.params import ParamError, build
 from vib_smoother_ros.params_file import ros_args
@@ -77,7 +75,6 @@ from vib_smoother_ros.plants.simulate import DivergenceError, step_through
 from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
-
     from rclpy.parameter import Parameter
 
     from vib_smoother_ros.types import FloatArray
@@ -259,13 +256,9 @@ class PlantNode(LifecycleNode):
 def main(argv: list[str] | None = None) -> int:
     """Console script ``plant_node``."""
     args = sys.argv if argv is None else argv
-    refused = init('plant_node', args)
-    if refused is not None:
-        return refused
-    try:
-        node = PlantNode(args)
-    except START_ERRORS as err:
-        return start_error('plant_node', err)
+    node = start('plant_node', PlantNode, args)
+    if isinstance(node, int):
+        return node
     return spin(node)
 
 

@@ -13,8 +13,8 @@ output moves runs the shaped stop first, as a signal does).  With ``autostart``
 
 Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for as
 long as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within
-``FINAL_ACK_S``) and exits 0; a second signal ends it at once (the final zero is then a step if the crane was
-still moving).  A restarted node begins at zero output while the drive may still hold the last
+``FINAL_ACK_S``) and exits 0; a second signal ends it at once (the final zero is then a step if
+the crane was still moving).  A restarted node begins at zero output while the drive may still hold the last
 command of the previous run: diagnostics report the start (WARN ``restarted``) for
 ``EVENT_WARN_S``.
 """
@@ -41,14 +41,12 @@ from vib_smoother_ros.engine.settings import NODE_NAMES, NODE_SPECS, NodeSetting
 from vib_smoother_ros.nodes.common import (
     COMMAND_QOS,
     SENSOR_QOS,
-    START_ERRORS,
     AdaptiveSubscription,
-    init,
     load_node_parameters,
     other_publishers,
     plain,
     spin,
-    start_error,
+    start,
 )
 from vib_smoother_ros.params import build
 from vib_smoother_ros.types import AXES
@@ -466,13 +464,9 @@ class SmootherNode(LifecycleNode):
 def main(argv: list[str] | None = None) -> int:
     """Console script ``smoother_node``."""
     args = sys.argv if argv is None else argv
-    refused = init('smoother_node', args)
-    if refused is not None:
-        return refused
-    try:
-        node = SmootherNode(args)
-    except START_ERRORS as err:
-        return start_error('smoother_node', err)
+    node = start('smoother_node', SmootherNode, args)
+    if isinstance(node, int):
+        return node
     return spin(node, on_signal=node.on_signal, on_exit=node.publish_final_zero)
 
 
