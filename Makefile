@@ -22,8 +22,11 @@ $(VENV)/.installed: requirements.txt
 demo: venv
 	$(PY) -m vib_smoother_ros.nodes.demo --overwrite $(if $(VIEW),--view $(VIEW))
 
+# compileall: the package's bytecode, once; where PYTHONDONTWRITEBYTECODE is set, every process
+# the tests start (nodes, command lines) would otherwise compile it again, 0.3 s each.
 test: venv lint
 	-$(VENV)/bin/fastdds shm clean >/dev/null 2>&1
+	$(PY) -m compileall -q vib_smoother_ros bench >/dev/null
 	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -n 2 --dist worksteal -m 'not serial' test
 	$(PY) -m pytest -q -m serial test
 

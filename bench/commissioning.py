@@ -107,7 +107,7 @@ def commissioned(quick: bool) -> list[dict[str, object]]:
         for move, (p, cmd) in moves.items():
             cfg = {**base, 'cable_length_m': p['cable_length_m']}
             raw = _residual(plant, p, {**cfg, 'shaper': 'none'}, cmd, rate)
-            for shaper in ('zv', 'mzv'):
+            for shaper in ('zv',) if quick else ('zv', 'mzv'):
                 tuned = _residual(plant, p, {**cfg, 'shaper': shaper, 'rigging_offset_m': offset},
                                   cmd, rate)
                 naive = _residual(plant, p, {**cfg, 'shaper': shaper}, cmd, rate)

@@ -106,6 +106,13 @@ def test_design_from_cable_length():
     assert out['duration_s'] == pytest.approx(4 * math.pi)
 
 
+def test_design_none_reports_the_design_point_it_was_given():
+    """Walkthrough finding: ``design none`` reported 1 Hz whatever it was asked for."""
+    out = json.loads(run('design', 'none', '--frequency', '0.5', '--json').stdout)
+    assert (out['frequency_hz'], out['taps']) == (0.5, [1.0])
+    assert 'no shaping' in run('design', 'none', '--frequency', '0.5').stdout
+
+
 def test_sensitivity_band_and_plot(tmp_path):
     """sensitivity reports the band (hi null when open) and writes a PNG."""
     png = tmp_path / 's.png'
@@ -131,6 +138,8 @@ def test_sensitivity_band_and_plot(tmp_path):
     (('sensitivity', 'zv', '--frequency', '1', '--plot', 's.txt'), 'suffix'),
     (('move', '--distance', 'nan', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity', '1',
       '--max-acceleration', '0.5', '--output', 'm.csv'), 'finite'),
+    (('move', '--distance', '0', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity', '1',
+      '--max-acceleration', '0.5', '--output', 'm.csv'), 'a move of 0 sends nothing'),
     (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),

@@ -666,6 +666,22 @@ def test_an_operator_who_falls_silent_released_at_the_last_command(teleop, tmp_p
         assert b['residual_swing_rad'] == a['residual_swing_rad']
 
 
+@pytest.mark.parametrize(('pause_s', 'moves'), [(1.9, 1), (2.1, 2)])
+def test_moves_merge_across_pauses_shorter_than_two_seconds(tmp_path, pause_s, moves):
+    """Mutation survivor: MERGE_GAP_S could change value unnoticed.  Two 2 s pushes with the
+    operator's zeros between them for 1.9 s are one move; for 2.1 s, two (README, "Reports")."""
+    period = 50_000_000
+    pushes = [(0, 40), (40 + round(pause_s * 20), 80 + round(pause_s * 20))]
+    n = pushes[1][1] + 800
+    ops = _bag(tmp_path / 'ops', [('/cmd_vel', codec.TWIST, T0 + k * period, codec.twist(
+        [0.5 if any(a <= k < b for a, b in pushes) else 0.0, 0, 0, 0, 0, 0])) for k in range(n)])
+    replay(ops, ROOT / 'config' / 'bridge_crane.yaml', tmp_path / 'replayed',
+           plant_model='bridge_crane')
+    found = report(tmp_path / 'replayed').summary['runs']['/']['moves']
+    assert len(found) == moves
+    assert found[0]['start_s'] == pytest.approx(0.0, abs=1e-9)
+
+
 def test_a_move_running_when_the_bag_ends_is_not_reported(teleop, tmp_path):
     """Review finding: a bag cut 1.5 s into a move reported it as finished (delay 0, the swing
     while moving as its residual).  It is left out and named; the moves before keep their

@@ -251,3 +251,20 @@ def test_an_axis_whose_swing_the_bag_lacks_is_refused(crane_bag):
     bag, _ = crane_bag
     with pytest.raises(IdentifyError, match='no joint swing_tangential or tip_deflection'):
         identify([bag], axis='angular.z')
+
+
+@pytest.mark.parametrize(('two_modes', 'tuning'), [((False, True), 'pendulum'),
+                                                  ((False, True, True), 'double_pendulum')])
+def test_a_second_mode_in_half_the_segments_is_not_a_double_pendulum(two_modes, tuning):
+    """Mutation survivor: the mode choice (a second mode in *most* segments) could become "in
+    half" unnoticed.  One two-mode segment of two stays a pendulum; two of three are a double
+    pendulum."""
+    from vib_smoother_ros.bags.identify import Segment, _combine
+    from vib_smoother_ros.shaping.tuning import double_pendulum_hz
+
+    segments = []
+    for hook, second in zip((5.0, 8.0, 11.0), two_modes, strict=False):
+        f1, f2 = double_pendulum_hz(hook_length_m=hook, rigging_length_m=1.0, mass_ratio=0.5)
+        segments.append(Segment('b', 0.0, 30.0, hook, f1, 1e-4, 0.0, 1e-3, 0.05,
+                                f2 if second else None, 0.0 if second else None))
+    assert _combine(segments).tuning == tuning

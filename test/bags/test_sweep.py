@@ -37,8 +37,9 @@ def corpus(tmp_path_factory):
     return root
 
 
-def sweep(corpus, out, *extra):
-    return cli('sweep', corpus, '--params', CONFIG, '--plant', 'bridge_crane',
+def sweep(corpus, out, *extra, run=cli):
+    """The sweep of the tests, as a process (``run=in_process``: in this one)."""
+    return run('sweep', corpus, '--params', CONFIG, '--plant', 'bridge_crane',
                '--grid', 'shaper=zv,two-piece', '--grid', 'cable_length_m=5.0', '--output', out,
                *extra)
 
@@ -90,18 +91,18 @@ def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word)
 def test_an_existing_output_needs_overwrite(corpus, tmp_path):
     """A sweep's output is replaced with --overwrite (review finding: it asked for
     --overwrite, then refused it, since the folder was no bag); a folder of other things never
-    is."""
+    is.  In this process: only the handling of the output is under test."""
     (tmp_path / 'out').mkdir()
-    proc = sweep(corpus / 'one', tmp_path / 'out')
+    proc = sweep(corpus / 'one', tmp_path / 'out', run=in_process)
     assert proc.returncode == 2
     assert '--overwrite' in proc.stderr
-    proc = sweep(corpus / 'one', tmp_path / 'out', '--overwrite')
+    proc = sweep(corpus / 'one', tmp_path / 'out', '--overwrite', run=in_process)
     assert proc.returncode == 2
     assert 'not replacing it' in proc.stderr
     (tmp_path / 'out').rmdir()
-    assert sweep(corpus / 'one', tmp_path / 'out', '--workers', '1').returncode == 0
+    assert sweep(corpus / 'one', tmp_path / 'out', '--workers', '1', run=in_process).returncode == 0
     first = (tmp_path / 'out' / 'results.csv').read_bytes()
-    proc = sweep(corpus / 'one', tmp_path / 'out', '--workers', '1', '--overwrite')
+    proc = sweep(corpus / 'one', tmp_path / 'out', '--workers', '1', '--overwrite', run=in_process)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / 'out' / 'results.csv').read_bytes() == first
 

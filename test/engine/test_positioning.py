@@ -251,3 +251,42 @@ def test_a_move_is_refused_while_halted():
     assert eng.status().refused_moves == 1
     out = [eng.tick(k * P)[0] for k in range(300)]
     assert not any(out)
+
+
+def test_an_operator_timeout_cancels_a_move_with_a_shaped_stop():
+    """Mutation survivor: a move_by went on to its end after the operator's command stream was
+    lost.  The timeout cancels it: the output stops shaped (never stepped) well short of the
+    10 m, and nothing is left to go."""
+    eng = engine(shaper='two-piece', command_timeout_s=0.5)
+    assert eng.move_by(0, 10.0) == ''
+    out = []
+    for k in range(4000):
+        if k < 100:  # the operator's zeros, then silence
+            eng.set_command(k * P, [0.0] * 6)
+        out.append(eng.tick(k * P)[0])
+    out = np.array(out)
+    assert eng.idle
+    assert 0.0 < out.sum() * DT < 5.0
+    assert np.abs(np.diff(out)).max() <= 0.5 * DT * (1 + 1e-9) + 1e-15
+    assert eng.status().axes[0].distance_to_go == 0.0
+
+
+def test_after_a_timeout_the_operators_zeros_move_nothing():
+    """Mutation review: the debt a retune leaves (here a hoist from 3 m to 12 m during travel)
+    was forgiven only on the tick of the timeout; the correction still in flight and the stop
+    added more, which the engine paid back when the operator came back with zeros, moving the
+    crane 1.8 m on a zero command.  While timed out, every debt is forgiven."""
+    eng = engine(shaper='two-piece', command_timeout_s=0.5, max_length_rate_mps=50.0)
+    out = []
+    for k in range(6000):
+        if k == 150:
+            eng.set_length(k * P, 12.0)
+        if k < 300:
+            eng.set_command(k * P, [0.8, 0, 0, 0, 0, 0])
+        elif k >= 3000:  # the operator returns, commanding zero
+            eng.set_command(k * P, [0.0] * 6)
+        out.append(eng.tick(k * P)[0])
+        if k == 299:
+            assert abs(eng.status().axes[0].distance_shift) > 1.0  # a debt was there to forgive
+    assert not any(out[3000:])
+    assert eng.idle

@@ -288,6 +288,22 @@ def test_signals_end_with_a_shaped_stop(ros, procs, sig):
 
 
 @pytest.mark.ros
+def test_the_final_zero_is_acknowledged_under_fast_dds_defaults(ros, procs):
+    """Live review finding: "the final zero was not acknowledged within 1 s" although the
+    reader had it.  A reliable reader acknowledges on the writer's next heartbeat, every 3 s by
+    Fast DDS's default (1.9-2.7 s measured), so a 1 s wait warned (here in three runs of three).
+    The node, here without the test profile's 0.1 s heartbeat, waits FINAL_ACK_S = 3.5 s."""
+    procs.env = {k: v for k, v in procs.env.items() if k != 'FASTRTPS_DEFAULT_PROFILES_FILE'}
+    h = Harness(ros, procs, {})
+    h.send(0.0, 0.5)
+    h.proc.send_signal(signal.SIGINT)
+    ros.spin_until(lambda: h.proc.poll() is not None, 20.0, 'the process to exit')
+    assert h.proc.returncode == 0
+    assert h.x(h.out[-1]) == 0.0
+    assert 'not acknowledged' not in procs.log('smoother')
+
+
+@pytest.mark.ros
 def test_stamped_twist_in_and_out(ros, procs):
     """use_stamped: TwistStamped in and out; outputs carry the publish time and input frame."""
     h = Harness(ros, procs, {'use_stamped': True}, stamped=True)

@@ -71,7 +71,8 @@ def run_design(args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(out))
         return
-    print(f'{kernel.name} at {kernel.frequency_hz:.6g} Hz, damping {kernel.damping_ratio:g}')
+    none = ' (the identity: no shaping)' if kernel.name == 'none' else ''
+    print(f'{kernel.name}{none} at {kernel.frequency_hz:.6g} Hz, damping {kernel.damping_ratio:g}')
     print(f'  duration {kernel.duration_s:.6g} s, mean delay {kernel.delay_s:.6g} s')
     for k, v in kernel.notes.items():
         print(f'  {k} = {v:.6g}')

@@ -181,8 +181,9 @@ def run_modes(args: argparse.Namespace) -> None:
 def run_move(args: argparse.Namespace) -> None:
     """The command a move_by gives, through the one driver, written as t, linear.x."""
     rate = tick_rate(args.rate)
-    if not math.isfinite(args.distance):
-        raise CliError(f'--distance must be finite, got {args.distance}')
+    if not (math.isfinite(args.distance) and args.distance != 0.0):
+        raise CliError(f'--distance must be finite and not 0 (a move of 0 sends nothing), '
+                       f'got {args.distance}')
     for name in ('max_velocity', 'max_acceleration'):
         v = getattr(args, name)
         if not (math.isfinite(v) and v > 0.0):

@@ -481,8 +481,8 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     the first tick at or after its stamp (the driver orders equal stamps).  ``on_input`` sees every
     input as applied (replay copies them to its output) and an e-stop's immediate zero is passed to
     ``on_tick`` as a tick of its own.  Once ``events`` is exhausted, ticking also ends past
-    ``until()`` (the end the input itself gives, when ``end_ns`` comes from metadata that may
-    overstate it).  Returns the number of ticks run.
+    ``until()``, asked once then (the end the input itself gives, when ``end_ns`` comes from
+    metadata that may overstate it).  Returns the number of ticks run.
     """
     period = driver.period_ns
     n_ticks = (end_ns - start_ns) // period + 1
@@ -490,11 +490,14 @@ def run_offline(driver: Driver, events: Iterable[tuple[int, str, Any]], *, start
     nxt = next(it, None)
     report_every = max(1, n_ticks // 200)
     ran = n_ticks
+    stop_ns: int | None = None
     for k in range(n_ticks):
         now = start_ns + k * period
-        if nxt is None and until is not None and now > until():
-            ran = k
-            break
+        if nxt is None and until is not None:
+            stop_ns = until() if stop_ns is None else stop_ns
+            if now > stop_ns:
+                ran = k
+                break
         while nxt is not None and nxt[0] <= now:
             stamp, kind, payload = nxt
             if on_input is not None:

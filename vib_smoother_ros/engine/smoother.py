@@ -429,10 +429,12 @@ class CommandSmoother:
         stopping = self._timed_out or self._halted
         out = [0.0] * 6
         for i, ax in enumerate(self._axes):
-            if stopping and not was_timed_out and self._timed_out:
-                ax.err -= ax.shift  # a lost operator forgives the debt: no correction afterwards
+            if self._timed_out and not was_timed_out:
                 self._cancel_move(ax)
             out[i] = self._axis_tick(i, ax, kernels.get(i), t, stopping)
+            if self._timed_out:  # a lost operator forgives the debt, also what the stop adds:
+                ax.err -= ax.shift  # no correction when the operator returns
+                ax.shift = 0.0
         self._tick += 1
         return np.array(out)
 

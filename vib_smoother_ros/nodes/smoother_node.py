@@ -57,7 +57,10 @@ if TYPE_CHECKING:
     from rclpy.parameter import Parameter
 
 SHUTDOWN_MARGIN_S: Final = 2.0  # an exit waits this much longer than the shaped stop needs
-FINAL_ACK_S: Final = 1.0  # the final zero waits this long for its acknowledgements
+FINAL_ACK_S: Final = 3.5
+"""The final zero waits this long for its acknowledgements [s]: a reliable reader acknowledges on
+the writer's next heartbeat, every 3 s by Fast DDS's default (config/fastdds_loopback.xml makes it
+0.1 s); 1 s warned of a zero the reader had received."""
 _ENGINE: Final = frozenset(s.name for s in SPECS)
 
 

@@ -230,8 +230,8 @@ class TowerCrane(_Suspended):
         """Slew, trolley radius and hoist cable; payload swing in the world and jib frames."""
         radial, tangential = self.jib_swing(x)
         h = 1e-6  # the jib-frame rates by a central difference along the motion
-        xf = x + h * self.rhs(0.0, x, command)
-        xb = x - h * self.rhs(0.0, x, command)
+        step = h * self.rhs(0.0, x, command)
+        xf, xb = x + step, x - step
         (rf, tf), (rb, tb) = self.jib_swing(xf), self.jib_swing(xb)
         return {'slew': (float(x[0]), float(x[2])), 'radius': (float(x[1]), float(x[3])),
                 'swing_radial': (radial, (rf - rb) / (2 * h)),

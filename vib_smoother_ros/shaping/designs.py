@@ -505,9 +505,13 @@ def four_piece(*, frequency_hz: float, damping_ratio: float = 0.0) -> Kernel:
                   damping_ratio)
 
 
-def identity() -> Kernel:
-    """The explicit identity shaper (``'none'``): one unit impulse at 0."""
-    return Kernel('none', (Impulses((0.0,), (1.0,), 0j),), 1.0, 0.0)
+def identity(*, frequency_hz: float = 1.0, damping_ratio: float = 0.0) -> Kernel:
+    """The explicit identity shaper (``'none'``): one unit impulse at 0.
+
+    It shapes nothing; the design point [Hz] and damping it is given are only recorded, so that
+    what reports the kernel reports the point it was asked for.
+    """
+    return Kernel('none', (Impulses((0.0,), (1.0,), 0j),), frequency_hz, damping_ratio)
 
 
 @dataclass(frozen=True, slots=True)
@@ -533,7 +537,7 @@ class ShaperDef:
 
 
 SHAPERS: Final[tuple[ShaperDef, ...]] = (
-    ShaperDef('none', lambda **_: identity(), 'none', 'none', (), 'identity (no shaping)'),
+    ShaperDef('none', identity, 'none', 'none', (), 'identity (no shaping)'),
     ShaperDef('zv', zv, 'shaper', 'zero', (), 'Singer & Seering 1990; Huang Eq. 2.41'),
     ShaperDef('zvd', zvd, 'shaper', 'zero', (), 'Singer & Seering 1990; Huang Eq. 2.45'),
     ShaperDef('mzv', mzv, 'shaper', 'zero', (), "Klipper's shaper definitions (MZV)"),
