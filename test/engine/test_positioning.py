@@ -271,19 +271,23 @@ def test_an_operator_timeout_cancels_a_move_with_a_shaped_stop():
     assert eng.status().axes[0].distance_to_go == 0.0
 
 
-def test_after_a_timeout_the_operators_zeros_move_nothing():
+@pytest.mark.parametrize('lost', ['timeout', 'halt'])
+def test_after_a_timeout_or_a_halt_the_operators_zeros_move_nothing(lost):
     """Mutation review: the debt a retune leaves (here a hoist from 3 m to 12 m during travel)
     was forgiven only on the tick of the timeout; the correction still in flight and the stop
     added more, which the engine paid back when the operator came back with zeros, moving the
-    crane 1.8 m on a zero command.  While timed out, every debt is forgiven."""
+    crane 1.8 m on a zero command.  After a halt (lifecycle deactivate, then activate) it moved
+    0.59 m.  While timed out or halted, every debt is forgiven."""
     eng = engine(shaper='two-piece', command_timeout_s=0.5, max_length_rate_mps=50.0)
     out = []
     for k in range(6000):
         if k == 150:
             eng.set_length(k * P, 12.0)
+        if lost == 'halt' and k in (300, 3000):
+            eng.set_halt(k == 300)
         if k < 300:
             eng.set_command(k * P, [0.8, 0, 0, 0, 0, 0])
-        elif k >= 3000:  # the operator returns, commanding zero
+        elif k >= 3000 or lost == 'halt':  # the operator's zeros (after the timeout: returning)
             eng.set_command(k * P, [0.0] * 6)
         out.append(eng.tick(k * P)[0])
         if k == 299:

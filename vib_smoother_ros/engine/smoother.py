@@ -432,8 +432,8 @@ class CommandSmoother:
             if self._timed_out and not was_timed_out:
                 self._cancel_move(ax)
             out[i] = self._axis_tick(i, ax, kernels.get(i), t, stopping)
-            if self._timed_out:  # a lost operator forgives the debt, also what the stop adds:
-                ax.err -= ax.shift  # no correction when the operator returns
+            if stopping:  # a lost operator or a halt forgives the debt, and what the stop adds:
+                ax.err -= ax.shift  # no correction when commands come back
                 ax.shift = 0.0
         self._tick += 1
         return np.array(out)
