@@ -143,6 +143,7 @@ def test_sensitivity_band_and_plot(tmp_path):
     (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
+    (('view', '--port', '70000'), '--port must be 0..65535'),  # checked before ROS is imported
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):
     """Bad input: exit code 2 and a one-line message naming the problem, never a traceback."""

@@ -160,6 +160,4 @@ def run_sweep(args: argparse.Namespace) -> None:
         raise SystemExit(130)
     if rows and failed == len(rows):  # written, but nothing to compare: say so, and fail
         hint = '' if args.plant else ' (give --plant MODEL: the swing is measured on a plant)'
-        print(f'vib-smoother sweep: error: every run failed{hint}; the error column says why',
-              file=sys.stderr)
-        raise SystemExit(2)
+        raise CliError(f'every run failed{hint}; the error column says why')

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import sys
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -28,11 +27,15 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> None:
-    """Run the view; its own exit code (0 after Ctrl-C, 2 if it cannot serve) ends the CLI."""
-    from vib_smoother_ros.cli.common import topic_names
-    from vib_smoother_ros.nodes.view import serve
+    """Run the view until Ctrl-C; one line and exit 2 if it cannot serve."""
+    from vib_smoother_ros.cli.common import CliError, topic_names
 
     topic_names('--topics', args.topics)
-    code = serve(port=args.port, host=args.host, topics=args.topics)
-    if code:
-        sys.exit(code)
+    if not 0 <= args.port <= 65535:
+        raise CliError(f'--port must be 0..65535, got {args.port}')
+    from vib_smoother_ros.nodes.view import ViewError, serve
+
+    try:
+        serve(port=args.port, host=args.host, topics=args.topics)
+    except ViewError as err:
+        raise CliError(str(err)) from None

@@ -89,22 +89,26 @@ class ViewNode(Node):
         return forward
 
 
+class ViewError(RuntimeError):
+    """The view cannot serve (one line: why)."""
+
+
 def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> int:
-    """Serve until Ctrl-C and return 0; return 2 after one line if the server cannot start."""
+    """Serve until Ctrl-C and return 0.
+
+    Raises
+    ------
+    ViewError
+        foxglove-sdk is missing, or the server cannot start (e.g. the port is taken).
+    """
     try:
         import foxglove
     except ImportError:
-        print('vib-smoother view: error: needs foxglove-sdk (pip install '
-              '"vib_smoother_ros[view]")', file=sys.stderr)
-        return 2
-    if not 0 <= port <= 65535:
-        print(f'vib-smoother view: error: --port must be 0..65535, got {port}', file=sys.stderr)
-        return 2
+        raise ViewError('needs foxglove-sdk (pip install "vib_smoother_ros[view]")') from None
     try:
         server = foxglove.start_server(name='vib_smoother_ros', host=host, port=port)
     except RuntimeError as err:  # FoxgloveError: e.g. the port is taken
-        print(f'vib-smoother view: error: cannot serve on {host}:{port}: {err}', file=sys.stderr)
-        return 2
+        raise ViewError(f'cannot serve on {host}:{port}: {err}') from None
     print(f'view: serving ws://{host}:{server.port} (in Foxglove: open connection, Foxglove '
           f'WebSocket; layout {layout_path()})', flush=True)
     try:  # a Ctrl-C before spin takes the signals is the command line's (exit 130, one line)
