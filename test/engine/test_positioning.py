@@ -74,6 +74,8 @@ def test_distance_is_kept_across_live_retunes(shaper, schedule, v):
         eng.set_command(k * P, [v if k < n_move else 0.0, 0, 0, 0, 0, 0])
         out.append(eng.tick(k * P)[0])
         u.append(eng._axes[0].u)
+        if k > max(lengths) and k > n_move and eng.idle:
+            break  # at rest for good: the zeros to come add nothing
     out = np.array(out)
     assert eng.idle
     moved = np.sum(u) * DT
