@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Final
 from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable, Sequence
+    from collections.abc import Callable, Iterable, Sequence
 
     from vib_smoother_ros.engine.diagnostics import Entry
 
@@ -264,6 +264,13 @@ def read_twist_stamped(data: bytes) -> tuple[int, str, tuple[float, ...]]:
     r = _In(data)
     stamp, frame = r.header()
     return stamp, frame, r.f64s(6)
+
+
+def twist_reader(msgtype: str | None) -> Callable[[bytes], tuple[float, ...]]:
+    """The reader of the 6-vector on a Twist or a TwistStamped topic, by the topic's type."""
+    if msgtype == TWIST_STAMPED:
+        return lambda data: read_twist_stamped(data)[2]
+    return read_twist
 
 
 def read_float64(data: bytes) -> float:

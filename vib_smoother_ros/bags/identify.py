@@ -150,13 +150,6 @@ class _Signals:
     angle: str | None = None  # 'angle' or 'rate' when the swing is a pendulum angle [rad(/s)]
 
 
-def _twist_reader(msgtype: str | None) -> Callable[[bytes], tuple[float, ...]]:
-    """The 6-vector of a Twist or a TwistStamped, by the topic's type."""
-    if msgtype == codec.TWIST_STAMPED:
-        return lambda data: codec.read_twist_stamped(data)[2]
-    return codec.read_twist
-
-
 def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
                  length_topic: str | None, command_topic: str | None, axis: str) -> _Signals:
     """Stream one bag's swing, length, drive and operator commands into arrays.
@@ -205,8 +198,8 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
     for topic, times, values, decode in (
             (swing_topic, sig.t_swing, sig.swing, swing),
             (length_topic, sig.t_length, sig.length, codec.read_float64),
-            (command_topic, sig.t_command, sig.command, _twist_reader(topics.get(command_topic))),
-            ('/cmd_vel', sig.t_operator, sig.operator, _twist_reader(topics.get('/cmd_vel')))):
+            (command_topic, sig.t_command, sig.command, codec.twist_reader(topics.get(command_topic))),
+            ('/cmd_vel', sig.t_operator, sig.operator, codec.twist_reader(topics.get('/cmd_vel')))):
         if topic in topics:
             sinks.setdefault(topic, []).append((times, values, decode))
     t0: int | None = None

@@ -105,6 +105,62 @@ def _move_metrics(run: Run, start: float, op_end: float, until: float) -> dict[s
     return {} if m is None else m.as_dict()
 
 
+@dataclass(slots=True)
+class _Moves:
+    """The operator's moves as the bag streams by (module docstring): the move under way (its
+    start, NaN before the first), its last non-zero command and its release (NaN while the
+    command is non-zero); each finished move is measured on every run."""
+
+    runs: list[Run]
+    start: float = math.nan
+    active: float = math.nan
+    release: float = math.nan
+    count: int = 0
+    running: float | None = None  # the start of a move still running when the bag ended
+
+    @property
+    def under_way(self) -> bool:
+        return not math.isnan(self.start)
+
+    def released_by(self, t: float) -> float:
+        """The release of the move under way by time ``t``: its first zero, or its last non-zero
+        command when the operator fell silent for ``MERGE_GAP_S`` (NaN: still holding)."""
+        if math.isnan(self.release) and t - self.active >= MERGE_GAP_S:
+            return self.active
+        return self.release
+
+    def command(self, t: float, moving: bool) -> None:
+        """An operator command at ``t``: non-zero (``moving``) starts or continues a move, a zero
+        releases the one under way."""
+        if moving:
+            if not self.under_way or t - self.released_by(t) >= MERGE_GAP_S:
+                self.close(t, t)
+                self.start = t
+            self.active = t
+            self.release = math.nan
+        elif self.under_way and math.isnan(self.release):
+            released = self.released_by(t)  # a zero after a silence: released before it
+            self.release = t if math.isnan(released) else released
+
+    def close(self, until: float, now: float) -> None:
+        """End the move under way at ``now``; its residual window ends at ``until``."""
+        if not self.under_way:
+            return
+        self.release = self.released_by(now)
+        if math.isnan(self.release):  # the bag ended with the command non-zero
+            self.running = self.start
+            return
+        for r in self.runs:
+            m = _move_metrics(r, self.start, self.release, until)
+            if m:
+                r.moves.append(m)
+            r.cmd_t.clear()
+            r.cmd.clear()
+            r.sw_t.clear()
+            r.sw.clear()
+        self.count += 1
+
+
 def report(path: str | Path, *, progress: Callable[[float], None] | None = None) -> Report:
     """Per-move figures of every run, and the reduction against the unshaped reference.
 
@@ -128,47 +184,13 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
     runs = {p: Run(p, plot_swing=_Series(0.0, width), plot_cable=_Series(0.0, width))
             for p in prefixes}
     operator: dict[int, _Series] = {}
-    by_topic: dict[str, tuple[Run, str]] = {}
+    by_topic: dict[str, Run] = {}
     for p, r in runs.items():
-        by_topic[p + '/cmd_vel_smoothed'] = (r, topics[p + '/cmd_vel_smoothed'])
-        by_topic[p + '/joint_states'] = (r, codec.JOINT_STATE)
-    op_type = topics['/cmd_vel']
-    # the move under way: its start, its last non-zero command, the operator's release (NaN
-    # while the command is non-zero)
-    state = {'start': math.nan, 'active': math.nan, 'release': math.nan, 'n': 0,
-             'running': math.nan}
-
-    def released_by(t: float) -> float:
-        """The release of the move under way by time ``t``: its first zero, or its last non-zero
-        command when the operator fell silent for ``MERGE_GAP_S`` (NaN: still holding)."""
-        if math.isnan(state['release']) and t - state['active'] >= MERGE_GAP_S:
-            return state['active']
-        return state['release']
-
+        by_topic[p + '/cmd_vel_smoothed'] = by_topic[p + '/joint_states'] = r
+    read_twist = {t: codec.twist_reader(topics[t])
+                  for t in ('/cmd_vel', *(p + '/cmd_vel_smoothed' for p in runs))}
+    moves = _Moves(list(runs.values()))
     seen = 0
-
-    def vector(data: bytes, msgtype: str) -> tuple[float, ...]:
-        return (codec.read_twist_stamped(data)[2] if msgtype == codec.TWIST_STAMPED
-                else codec.read_twist(data))
-
-    def close(until: float, now: float) -> None:
-        """End the move under way at ``now``; its residual window ends at ``until``."""
-        if math.isnan(state['start']):
-            return
-        state['release'] = released_by(now)
-        if math.isnan(state['release']):  # the bag ended with the command non-zero
-            state['running'] = state['start']
-            return
-        for r in runs.values():
-            m = _move_metrics(r, state['start'], state['release'], until)
-            if m:
-                r.moves.append(m)
-            r.cmd_t.clear()
-            r.cmd.clear()
-            r.sw_t.clear()
-            r.sw.clear()
-        state['n'] += 1
-
     try:
         for m in iter_messages(path, ['/cmd_vel', *by_topic]):
             t = (m.stamp_ns - start_ns) / NS_PER_S
@@ -176,25 +198,17 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
             if progress is not None and seen % 20000 == 0:
                 progress(min(1.0, seen / max(count, 1)))
             if m.topic == '/cmd_vel':
-                vec = vector(m.data, op_type)
-                if any(abs(v) > MOVING for v in vec):
-                    if math.isnan(state['start']) or t - released_by(t) >= MERGE_GAP_S:
-                        close(t, t)
-                        state['start'] = t
-                    state['active'] = t
-                    state['release'] = math.nan
-                elif not math.isnan(state['start']) and math.isnan(state['release']):
-                    released = released_by(t)  # a zero after a silence: released before it
-                    state['release'] = t if math.isnan(released) else released
+                vec = read_twist['/cmd_vel'](m.data)
+                moves.command(t, any(abs(v) > MOVING for v in vec))
                 for i, v in enumerate(vec):
                     if v != 0.0 or i in operator:
                         operator.setdefault(i, _Series(0.0, width)).add(t, v)
                 continue
-            run, msgtype = by_topic[m.topic]
-            if math.isnan(state['start']):
+            run = by_topic[m.topic]
+            if not moves.under_way:
                 continue
             if m.topic.endswith('/cmd_vel_smoothed'):
-                vec = vector(m.data, msgtype)
+                vec = read_twist[m.topic](m.data)
                 run.cmd_t.append(t)
                 run.cmd.append(vec)
                 for i, v in enumerate(vec):
@@ -219,15 +233,15 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
                     run.plot_cable.add(t, joints['cable'])
     except codec.DecodeError as err:
         raise BagError(f'{path}: a message does not decode ({err})') from None
-    close(span + 1.0, span)
-    running = None if math.isnan(state['running']) else state['running']
-    if state['n'] == 0 and running is not None:
+    moves.close(span + 1.0, span)
+    running = moves.running
+    if moves.count == 0 and running is not None:
         raise BagError(f'{path}: the only move (from {running:.2f} s) was still running when the '
                        'bag ended: no move to report')
-    if state['n'] == 0:
+    if moves.count == 0:
         raise BagError(f'{path}: the operator command is zero throughout: no move to report')
     ref = runs.get(REFERENCE)
-    out: dict[str, Any] = {'bag': str(path), 'moves': int(state['n']),
+    out: dict[str, Any] = {'bag': str(path), 'moves': moves.count,
                            'running_at_end_s': running, 'runs': {},
                            'units': {'swing': 'rad (m for a link or a tank)', 'time': 's',
                                      'distance': 'm or rad', 'acceleration': 'unit/s^2'}}
