@@ -296,3 +296,21 @@ def test_after_a_timeout_or_a_halt_the_operators_zeros_move_nothing(lost):
             assert abs(eng.status().axes[0].distance_shift) > 1.0  # a debt was there to forgive
     assert not any(out[3000:])
     assert eng.idle
+
+
+def test_a_move_without_an_operator_stream_keeps_its_distance_across_a_hoist():
+    """Review finding: a move_by with no cmd_vel at all (the engine timed out throughout, as a
+    move sent alone is) paid nothing back for a 5 m hoist during it and ended 2.2 m long; the
+    debt, reported, was then paid when an operator came, a move on a zero command.  A target
+    move is a command of its own: its correction runs to its end, at its displacement."""
+    eng = engine(shaper='two-piece', command_timeout_s=0.5, max_length_rate_mps=1.0)
+    eng.tick(0)
+    assert eng.move_by(0, 10.0) == ''
+    out = []
+    for k in range(1, 12000):
+        if 400 <= k < 900:
+            eng.set_length(k * P, 3.0 + (k - 400) * 0.01)
+        out.append(eng.tick(k * P)[0])
+    assert eng.status().timed_out and eng.idle
+    assert sum(out) * DT == pytest.approx(10.0, abs=1e-3)
+    assert np.abs(np.diff(out)).max() <= 1.1 * 0.5 * DT + 1e-12

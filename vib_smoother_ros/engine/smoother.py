@@ -432,9 +432,9 @@ class CommandSmoother:
             if self._timed_out and not was_timed_out:
                 self._cancel_move(ax)
             out[i] = self._axis_tick(i, ax, kernels.get(i), t, stopping)
-            if stopping:  # a lost operator or a halt forgives the debt, and what the stop adds:
-                ax.err -= ax.shift  # no correction when commands come back
-                ax.shift = 0.0
+            if stopping and not ax.move_end:  # a lost operator or a halt forgives the debt,
+                ax.err -= ax.shift  # and what the stop adds: no correction when commands come
+                ax.shift = 0.0  # back (a target move is a command of its own, kept to its end)
         self._tick += 1
         return np.array(out)
 
@@ -466,6 +466,7 @@ class CommandSmoother:
             ax.limiting = False
             ax.stop = 0.0
             ax.rest_ticks += 1
+            ax.move_end = 0.0  # a target move ends at rest
             if kernel is not None and (kernel is not ax.kernel or warp != (
                     bool(ax.pipelines) and ax.pipelines[-1].warped)):
                 self._retune(ax, kernel, 0.0, warp)
@@ -485,7 +486,7 @@ class CommandSmoother:
             step = amax if want > 0.0 else -amax
             ax.u += step
         ax.limiting = clamped != target or step != want
-        c = self._correction(ax, kernel, vmax, amax - abs(step), stopping) if (
+        c = self._correction(ax, kernel, vmax, amax - abs(step), stopping and not ax.move_end) if (
             ax.c != 0.0 or (cfg.conserve_distance and abs(ax.shift) > CORRECTION_DONE)
         ) else 0.0
         w = ax.u + c
