@@ -143,11 +143,20 @@ def test_sensitivity_band_and_plot(tmp_path):
     (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
-    (('view', '--port', '70000'), '--port must be 0..65535'),  # checked before ROS is imported
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):
     """Bad input: exit code 2 and a one-line message naming the problem, never a traceback."""
     one_line_error(run(*args, check=False), word)
+
+
+def test_a_bad_view_port_is_refused_before_ros_is_imported():
+    """Review finding: the port was checked after foxglove and rclpy were imported, so a machine
+    without them answered a typo with a traceback.  One line, exit 2, and no rclpy loaded."""
+    code = ('import sys; from vib_smoother_ros.cli.main import main; '
+            'code = main(["view", "--port", "70000"]); '
+            'sys.exit(10 if "rclpy" in sys.modules or "foxglove" in sys.modules else code)')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    one_line_error(proc, '--port must be 0..65535')
 
 
 @pytest.mark.parametrize(('args', 'word'), [

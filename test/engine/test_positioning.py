@@ -311,6 +311,7 @@ def test_a_move_without_an_operator_stream_keeps_its_distance_across_a_hoist():
         if 400 <= k < 900:
             eng.set_length(k * P, 3.0 + (k - 400) * 0.01)
         out.append(eng.tick(k * P)[0])
-    assert eng.status().timed_out and eng.idle
+    assert eng.status().timed_out
+    assert eng.idle
     assert sum(out) * DT == pytest.approx(10.0, abs=1e-3)
     assert np.abs(np.diff(out)).max() <= 1.1 * 0.5 * DT + 1e-12

@@ -30,9 +30,9 @@ def run(args: argparse.Namespace) -> None:
     """Run the view until Ctrl-C; one line and exit 2 if it cannot serve."""
     from vib_smoother_ros.cli.common import CliError, topic_names
 
-    topic_names('--topics', args.topics)
     if not 0 <= args.port <= 65535:
         raise CliError(f'--port must be 0..65535, got {args.port}')
+    topic_names('--topics', args.topics)  # rclpy's validator: ROS from here on
     from vib_smoother_ros.nodes.view import ViewError, serve
 
     try:
