@@ -210,15 +210,16 @@ class AdaptiveSubscription:
 
 
 def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
-         on_exit: Callable[[], None] | None = None) -> int:
+         on_exit: Callable[[bool], None] | None = None) -> int:
     """Spin with the EventsExecutor until SIGINT/SIGTERM or a lifecycle ``shutdown`` transition
     (state finalized), then shut down cleanly and return 0.
 
     ``on_signal`` is called on the first signal, or once the node is finalized; if it returns
     True the node keeps spinning (a shaped stop in progress) until it returns True no more -- it
-    is called again every spin -- or a second signal arrives.  ``on_exit`` runs last, before the
-    node is destroyed, also when a callback raised (the smoother's final zero: the drive must not
-    keep the last command).
+    is called again every spin -- or a second signal arrives.  ``on_exit(hurried)`` runs last,
+    before the node is destroyed, also when a callback raised (the smoother's final zero: the
+    drive must not keep the last command); ``hurried`` is True after a second signal, which asks
+    for the end at once.
     """
     signals: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -234,7 +235,7 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
                 executor.spin_once(timeout_sec=0.05)
         finally:
             if on_exit is not None:
-                on_exit()
+                on_exit(len(signals) > 1)
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -11,12 +11,12 @@ engine -- a shaped stop to zero within the limits -- and stops publishing once i
 output moves runs the shaped stop first, as a signal does).  With ``autostart``
 (default) the node configures and activates itself, so ``ros2 run`` needs no lifecycle manager.
 
-Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for as
-long as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within
-``FINAL_ACK_S``) and exits 0; a second signal ends it at once (the final zero is then a step if
-the crane was still moving).  A restarted node begins at zero output while the drive may still hold the last
-command of the previous run: diagnostics report the start (WARN ``restarted``) for
-``EVENT_WARN_S``.
+Shutdown (SIGINT, SIGTERM): the engine halts and the node keeps running the shaped stop for as long
+as it needs and ``SHUTDOWN_MARGIN_S``, then publishes a final zero (acknowledged within
+``FINAL_ACK_S``) and exits 0; a second signal ends it at once (the final zero is then a step if the
+crane was still moving, and waits ``FINAL_ACK_HURRIED_S``).  A restarted node begins at zero output
+while the drive may still hold the last command of the previous run: diagnostics report the start
+(WARN ``restarted``) for ``EVENT_WARN_S``.
 """
 
 from __future__ import annotations
@@ -61,6 +61,7 @@ FINAL_ACK_S: Final = 3.5
 """The final zero waits this long for its acknowledgements [s]: a reliable reader acknowledges on
 the writer's next heartbeat, every 3 s by Fast DDS's default (config/fastdds_loopback.xml makes it
 0.1 s); 1 s warned of a zero the reader had received."""
+FINAL_ACK_HURRIED_S: Final = 0.2  # the wait after a second signal, which asks to end at once
 _ENGINE: Final = frozenset(s.name for s in SPECS)
 
 
@@ -447,11 +448,11 @@ class SmootherNode(LifecycleNode):
         return max(abs(v) / a + axis.duration_s for v, a, axis in zip(
             driver.engine.output, limits, driver.engine.status().axes, strict=True))
 
-    def publish_final_zero(self) -> None:
+    def publish_final_zero(self, hurried: bool = False) -> None:
         """Send one zero command when the command path ends while publishing (exit, cleanup,
         shutdown; a step if the shaped stop could not finish), and wait up to ``FINAL_ACK_S``
-        for every subscriber to acknowledge it: destroyed at once, the publisher could take it
-        with it (a loaded machine lost it)."""
+        (``FINAL_ACK_HURRIED_S`` after a second signal) for every subscriber to acknowledge it:
+        destroyed at once, the publisher could take it with it (a loaded machine lost it)."""
         driver = self._driver
         if driver is None or not self._publishing:
             return
@@ -459,9 +460,9 @@ class SmootherNode(LifecycleNode):
             self.get_logger().warning('the command path ends before the shaped stop finished: '
                                       'the final zero is a step for the drive')
         self._publish_command([0.0] * 6)
-        if not self._pub.wait_for_all_acked(Duration(seconds=FINAL_ACK_S)):
-            self.get_logger().warning(f'the final zero was not acknowledged within '
-                                      f'{FINAL_ACK_S:g} s')
+        wait = FINAL_ACK_HURRIED_S if hurried else FINAL_ACK_S
+        if not self._pub.wait_for_all_acked(Duration(seconds=wait)):
+            self.get_logger().warning(f'the final zero was not acknowledged within {wait:g} s')
 
 
 def main(argv: list[str] | None = None) -> int:

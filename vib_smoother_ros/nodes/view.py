@@ -118,4 +118,4 @@ def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> int:
         server.stop()
         rclpy.try_shutdown()
         raise
-    return spin(node, on_exit=server.stop)
+    return spin(node, on_exit=lambda _hurried: server.stop())
