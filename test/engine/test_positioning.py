@@ -315,3 +315,26 @@ def test_a_move_without_an_operator_stream_keeps_its_distance_across_a_hoist():
     assert eng.idle
     assert sum(out) * DT == pytest.approx(10.0, abs=1e-3)
     assert np.abs(np.diff(out)).max() <= 1.1 * 0.5 * DT + 1e-12
+
+
+@pytest.mark.parametrize('operator', [False, True])
+def test_move_to_retries_after_a_hoist_without_the_distance_correction(operator):
+    """Review finding: with conserve_distance off nothing pays a hoist's debt, and the axis was
+    never "at rest" while a debt was reported, so move_to's closed-loop retry never ran (the
+    move ended 2.2 m past its target, with or without an operator's zeros).  At rest is at rest:
+    the retry brings it to the target."""
+    eng = engine(shaper='two-piece', command_timeout_s=0.5, max_length_rate_mps=1.0,
+                 conserve_distance=False)
+    eng.set_position(0, 0, 0.0)
+    eng.tick(0)
+    assert eng.move_to(0, 10.0) == ''
+    x = 0.0
+    for k in range(1, 20000):
+        if operator:
+            eng.set_command(k * P, [0.0] * 6)
+        if 400 <= k < 900:
+            eng.set_length(k * P, 3.0 + (k - 400) * 0.01)
+        x += eng.tick(k * P)[0] * DT
+        eng.set_position(k * P, 0, x)
+    assert x == pytest.approx(10.0, abs=eng.config.move_tolerance)
+    assert eng.idle

@@ -221,7 +221,7 @@ def test_spin_sends_the_final_zero_when_a_callback_raises(domain):
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with pytest.raises(RuntimeError, match='a callback failed'):
-            spin(node, on_exit=lambda hurried: exits.append(('final zero', hurried)))
+            spin(node, on_exit=lambda hurried: exits.append(('final zero', hurried())))
     finally:  # spin takes the signals, as a node's main does
         for s, handler in handlers.items():
             signal.signal(s, handler)

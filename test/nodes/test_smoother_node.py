@@ -304,21 +304,23 @@ def test_the_final_zero_is_acknowledged_under_fast_dds_defaults(ros, procs):
 
 
 @pytest.mark.ros
-def test_a_second_signal_ends_the_node_at_once(ros, procs):
-    """Review finding: after a second signal the node still waited up to FINAL_ACK_S (3.5 s) for
-    the final zero's acknowledgements, which a reader that hangs (here a plant_node stopped
-    with SIGSTOP, alive to DDS until its lease ends) never sends.  A second signal asks for the
-    end at once: the wait is FINAL_ACK_HURRIED_S (0.2 s)."""
+@pytest.mark.parametrize('moving', [True, False], ids=['during the stop', 'during the wait'])
+def test_a_second_signal_ends_the_node_at_once(ros, procs, moving):
+    """Review findings: after a second signal the node still waited up to FINAL_ACK_S (3.5 s)
+    for the final zero's acknowledgements, which a reader that hangs (here a plant_node stopped
+    with SIGSTOP, alive to DDS until its lease ends) never sends; and a second signal during
+    that wait (the node was idle at the first) was seen only after it.  A second signal asks
+    for the end at once: the wait is FINAL_ACK_HURRIED_S (0.2 s), whenever it comes."""
     h = Harness(ros, procs, {'max_acceleration': [0.5] * 6})
     plant = procs.start('plant_node', name='plant')
     ros.spin_until(lambda: ros.node.count_subscribers('cmd_vel_smoothed') >= 2, 20.0,
                    'plant_node to subscribe')
-    h.send(0.5, 1.5)
+    h.send(0.5 if moving else 0.0, 1.5)
     plant.send_signal(signal.SIGSTOP)
     try:
         h.proc.send_signal(signal.SIGINT)
-        ros.spin_for(0.3)
-        assert h.proc.poll() is None  # the shaped stop runs
+        ros.spin_for(0.5)
+        assert h.proc.poll() is None  # the shaped stop runs, or the wait for the acknowledgements
         h.proc.send_signal(signal.SIGINT)
         t0 = time.monotonic()
         ros.spin_until(lambda: h.proc.poll() is not None, 20.0, 'the process to exit')
@@ -326,7 +328,7 @@ def test_a_second_signal_ends_the_node_at_once(ros, procs):
     finally:
         plant.send_signal(signal.SIGCONT)
     assert h.proc.returncode == 0
-    assert 'not acknowledged within 0.2 s' in procs.log('smoother')
+    assert 'the final zero was not acknowledged' in procs.log('smoother')
 
 
 @pytest.mark.ros

@@ -460,7 +460,7 @@ class CommandSmoother:
                 target = 0.0
                 self._cancel_move(ax)
         if (target == 0.0 and ax.u == 0.0 and ax.c == 0.0 and ax.y == 0.0 and ax.out == 0.0
-                and not ax.move and abs(ax.shift) <= CORRECTION_DONE
+                and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or not cfg.conserve_distance)
                 and (not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)))):
             # at rest and staying there: nothing to scatter (the common case for most axes)
             ax.limiting = False

@@ -210,7 +210,7 @@ class AdaptiveSubscription:
 
 
 def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
-         on_exit: Callable[[bool], None] | None = None) -> int:
+         on_exit: Callable[[Callable[[], bool]], None] | None = None) -> int:
     """Spin with the EventsExecutor until SIGINT/SIGTERM or a lifecycle ``shutdown`` transition
     (state finalized), then shut down cleanly and return 0.
 
@@ -218,8 +218,8 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
     True the node keeps spinning (a shaped stop in progress) until it returns True no more -- it
     is called again every spin -- or a second signal arrives.  ``on_exit(hurried)`` runs last,
     before the node is destroyed, also when a callback raised (the smoother's final zero: the
-    drive must not keep the last command); ``hurried`` is True after a second signal, which asks
-    for the end at once.
+    drive must not keep the last command); ``hurried()`` is True once a second signal came, even
+    while ``on_exit`` runs: it asks for the end at once.
     """
     signals: list[int] = []
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -235,7 +235,7 @@ def spin(node: Node, *, on_signal: Callable[[], bool] | None = None,
                 executor.spin_once(timeout_sec=0.05)
         finally:
             if on_exit is not None:
-                on_exit(len(signals) > 1)
+                on_exit(lambda: len(signals) > 1)
     finally:
         executor.shutdown()
         node.destroy_node()

@@ -52,7 +52,7 @@ from vib_smoother_ros.params import build
 from vib_smoother_ros.types import AXES
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Callable, Mapping
 
     from rclpy.parameter import Parameter
 
@@ -62,6 +62,7 @@ FINAL_ACK_S: Final = 3.5
 the writer's next heartbeat, every 3 s by Fast DDS's default (config/fastdds_loopback.xml makes it
 0.1 s); 1 s warned of a zero the reader had received."""
 FINAL_ACK_HURRIED_S: Final = 0.2  # the wait after a second signal, which asks to end at once
+_ACK_SLICE_S: Final = 0.05  # the wait is sliced, so that a second signal during it is seen
 _ENGINE: Final = frozenset(s.name for s in SPECS)
 
 
@@ -448,11 +449,12 @@ class SmootherNode(LifecycleNode):
         return max(abs(v) / a + axis.duration_s for v, a, axis in zip(
             driver.engine.output, limits, driver.engine.status().axes, strict=True))
 
-    def publish_final_zero(self, hurried: bool = False) -> None:
+    def publish_final_zero(self, hurried: Callable[[], bool] = lambda: False) -> None:
         """Send one zero command when the command path ends while publishing (exit, cleanup,
         shutdown; a step if the shaped stop could not finish), and wait up to ``FINAL_ACK_S``
-        (``FINAL_ACK_HURRIED_S`` after a second signal) for every subscriber to acknowledge it:
-        destroyed at once, the publisher could take it with it (a loaded machine lost it)."""
+        (``FINAL_ACK_HURRIED_S`` once ``hurried()``: a second signal) for every subscriber to
+        acknowledge it: destroyed at once, the publisher could take it with it (a loaded machine
+        lost it)."""
         driver = self._driver
         if driver is None or not self._publishing:
             return
@@ -460,9 +462,13 @@ class SmootherNode(LifecycleNode):
             self.get_logger().warning('the command path ends before the shaped stop finished: '
                                       'the final zero is a step for the drive')
         self._publish_command([0.0] * 6)
-        wait = FINAL_ACK_HURRIED_S if hurried else FINAL_ACK_S
-        if not self._pub.wait_for_all_acked(Duration(seconds=wait)):
-            self.get_logger().warning(f'the final zero was not acknowledged within {wait:g} s')
+        start = time.monotonic()
+        while not self._pub.wait_for_all_acked(Duration(seconds=_ACK_SLICE_S)):
+            waited = time.monotonic() - start
+            if waited >= (FINAL_ACK_HURRIED_S if hurried() else FINAL_ACK_S):
+                self.get_logger().warning(f'the final zero was not acknowledged within '
+                                          f'{waited:.2g} s')
+                return
 
 
 def main(argv: list[str] | None = None) -> int:
