@@ -198,8 +198,10 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
     for topic, times, values, decode in (
             (swing_topic, sig.t_swing, sig.swing, swing),
             (length_topic, sig.t_length, sig.length, codec.read_float64),
-            (command_topic, sig.t_command, sig.command, codec.twist_reader(topics.get(command_topic))),
-            ('/cmd_vel', sig.t_operator, sig.operator, codec.twist_reader(topics.get('/cmd_vel')))):
+            (command_topic, sig.t_command, sig.command,
+             codec.twist_reader(topics.get(command_topic))),
+            ('/cmd_vel', sig.t_operator, sig.operator,
+             codec.twist_reader(topics.get('/cmd_vel')))):
         if topic in topics:
             sinks.setdefault(topic, []).append((times, values, decode))
     t0: int | None = None

@@ -93,8 +93,8 @@ class ViewError(RuntimeError):
     """The view cannot serve (one line: why)."""
 
 
-def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> int:
-    """Serve until Ctrl-C and return 0.
+def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> None:
+    """Serve until Ctrl-C.
 
     Raises
     ------
@@ -118,4 +118,4 @@ def serve(*, port: int, host: str, topics: Sequence[str] = ()) -> int:
         server.stop()
         rclpy.try_shutdown()
         raise
-    return spin(node, on_exit=lambda _hurried: server.stop())
+    spin(node, on_exit=lambda _hurried: server.stop())
