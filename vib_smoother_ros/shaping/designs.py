@@ -30,8 +30,9 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, Final
 
 import numpy as np
-from scipy.optimize import brentq, fsolve, least_squares
 
+# scipy.optimize is imported in the three functions that solve: it is 0.6 s of a node's start-up,
+# and the smoothers and the closed-form shapers never need it.
 from vib_smoother_ros.shaping.kernels import (
     Box,
     Impulses,
@@ -115,6 +116,8 @@ def _slope(fn: Callable[[float], float], x: float) -> float:
 
 def _solve(equations: Callable[[np.ndarray], list[float]], guess: list[float], what: str
            ) -> np.ndarray:
+    from scipy.optimize import fsolve
+
     sol, _info, _ier, msg = fsolve(equations, guess, full_output=True, xtol=1e-12)
     if max(abs(r) for r in equations(sol)) > 1e-8:
         raise ShaperDesignError(f'{what}: the design equations did not converge ({msg.strip()})')
@@ -203,6 +206,9 @@ def _fit_band(a: np.ndarray, t: np.ndarray, z: float, v_tol: float
 
     def edge(x: float) -> float:
         return float(np.abs(_w(a, t, z, np.array([x]))[0][0])) - v_tol
+
+    from scipy.optimize import brentq
+
     lo = float(brentq(edge, r[ia - 1], r[ia], xtol=1e-14))
     hi = float(brentq(edge, r[ib], r[ib + 1], xtol=1e-14))
     j = np.arange(ia + 1, ib)
@@ -250,6 +256,8 @@ def ei_family_design(name: str, v_tol: float, damping_ratio: float
         s2 = level[0] ** 2
         return np.r_[w0.real, w0.imag, (np.abs(wh) ** 2 - s2) / v_tol,
                      (np.conj(wh) * dh).real / v_tol, (np.abs(we) ** 2 - s2) / v_tol]
+
+    from scipy.optimize import least_squares
 
     sol = least_squares(residuals, np.r_[a0[1:], t0[1:], zeros, humps, v_tol], method='lm',
                         xtol=1e-15, ftol=1e-15, gtol=1e-15)
