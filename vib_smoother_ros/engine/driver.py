@@ -54,6 +54,7 @@ from vib_smoother_ros.engine.smoother import CommandSmoother
 from vib_smoother_ros.engine.tracking import FrequencyTracker
 from vib_smoother_ros.plants.simulate import Trace
 from vib_smoother_ros.plants.simulate import step as plant_step
+from vib_smoother_ros.shaping.designs import load_solvers
 from vib_smoother_ros.shaping.tuning import pendulum_hz, pendulum_length_m
 from vib_smoother_ros.types import AXES, NS_PER_S
 
@@ -141,6 +142,7 @@ class Driver:
                  plant: Plant | None = None, feedback: dict[int, str] | None = None,
                  hardware_id: str = 'vib_smoother', plant_step_s: float | None = None,
                  configured: SmootherConfig | None = None) -> None:
+        load_solvers()  # before the first tick or parameter change could need them
         self.engine = CommandSmoother(config)
         self.configured = config if configured is None else configured
         self.name = name

@@ -31,8 +31,8 @@ from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
-# scipy.optimize is imported in the three functions that solve: it is 0.6 s of a node's start-up,
-# and the smoothers and the closed-form shapers never need it.
+# scipy.optimize (0.6 s to import) is imported where it solves: the smoothers and the closed-form
+# shapers never need it.  A runner whose design may change live calls load_solvers() first.
 from vib_smoother_ros.shaping.kernels import (
     Box,
     Impulses,
@@ -112,6 +112,14 @@ def mzv(*, frequency_hz: float, damping_ratio: float = 0.0) -> Kernel:
 def _slope(fn: Callable[[float], float], x: float) -> float:
     h = _SLOPE_STEP * x
     return (fn(x + h) - fn(x - h)) / (2.0 * h)
+
+
+def load_solvers() -> None:
+    """Import the solvers now (scipy.optimize): a runner whose configuration may change live
+    (:class:`~vib_smoother_ros.engine.driver.Driver`) calls this when it is built, so that neither
+    a tick nor a parameter callback stalls 0.6 s on the import (the first EI design, the first
+    frequency fit)."""
+    import scipy.optimize  # noqa: F401
 
 
 def _solve(equations: Callable[[np.ndarray], list[float]], guess: list[float], what: str
