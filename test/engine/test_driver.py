@@ -16,6 +16,7 @@ from vib_smoother_ros.engine.config import SmootherConfig, weakenings
 from vib_smoother_ros.engine.diagnostics import ERROR, OK, WARN
 from vib_smoother_ros.engine.driver import Driver, run_offline
 from vib_smoother_ros.messages import OUTPUT, tick_messages
+from vib_smoother_ros.shaping.tuning import pendulum_hz
 
 P = 10_000_000  # the tick period at 100 Hz [ns]
 BASE = {'cable_length_m': 2.0, 'axes': ('linear.x',), 'length_timeout_s': 0.0,
@@ -380,6 +381,22 @@ def test_shaping_off_is_warn_at_rest_too_and_per_axis():
     entry = engine_entry(d.diagnostics(299 * P))
     assert 'cable length stale' in entry.message
     assert 'shaping off' not in entry.message
+
+
+def test_shaper_none_reports_the_frequency_it_would_be_tuned_to():
+    """Shaper none reported 1 Hz whatever the cable: its status (and so the node's diagnostics)
+    now gives the pendulum's frequency at the design length, and follows a measured length."""
+    d = driver(shaper='none')
+    d.tick(0)
+    axis = d.engine.status().axes[0]
+    assert axis.shaper == 'none'
+    assert axis.frequency_hz == pytest.approx(pendulum_hz(length_m=2.0), rel=1e-12)
+    d.length(P, 8.0)
+    for k in range(1, 2000):  # the design length slews to 8 m at max_length_rate_mps
+        d.tick(k * P)
+    entry = next(e for e in d.diagnostics(1999 * P) if e.name.endswith(': linear.x'))
+    assert float(entry.values['frequency_hz']) == pytest.approx(pendulum_hz(length_m=8.0),
+                                                                rel=1e-3)
 
 
 def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():

@@ -305,10 +305,10 @@ class SmootherConfig:
         design point is placed with a zero on the measured frequency instead (the registry's
         ``live_point``: three-piece on its upper zero, docs/theory.md 4.4).
         """
-        if shaper == 'none':
-            return designs.identity()
         modes = TUNING_BY_NAME[tuning.name].modes(self.mode_inputs(tuning, length_m,
                                                                    second_length_m))
+        if shaper == 'none':  # shapes nothing, but reports the point it would be tuned to
+            return designs.identity(frequency_hz=modes[0], damping_ratio=self.damping_ratio)
         live = designs.BY_NAME[shaper].live_point
         scale = live(self.vtol, self.damping_ratio) if live and tuning.follows_length else 1.0
         if scale > LIVE_MAX_SCALE:
