@@ -147,12 +147,15 @@ def test_play_bad_bag_is_one_line_exit_2(ros_env, tmp_path):
 @pytest.mark.ros
 def test_play_publishes_clock(ros, ros_env, tmp_path):
     """--clock drives /clock from the bag's timestamps."""
+    from geometry_msgs.msg import Twist
     from rosgraph_msgs.msg import Clock
 
     s = Scenario('c', 'bridge_crane', 'x', _profile(1.0, (0.0, 1.0, 0, 0.1)), None)
     bag = write_scenario(s, tmp_path)
     got = []
     ros.node.create_subscription(Clock, '/clock', got.append, 100)
+    # a listener on the played topic: play would otherwise wait out its discovery timeout
+    ros.node.create_subscription(Twist, '/cmd_vel', lambda _m: None, 100)
     p = subprocess.Popen([sys.executable, '-m', 'vib_smoother_ros.cli.main', 'play', str(bag),
                           '--clock'], env=ros_env, stdout=subprocess.PIPE, text=True)
     ros.spin_until(lambda: p.poll() is not None, 30.0, 'play to finish')

@@ -44,7 +44,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_output_arguments(p)
     p.set_defaults(func=run_report)
 
-    p = sub.add_parser('play', help='publish a bag live over ROS 2 and optionally record')
+    p = sub.add_parser('play', help='publish a bag live over ROS 2 and optionally record',
+                       description='Publish a bag live over ROS 2 at its timing, and optionally '
+                       'record. Playing starts once every played topic has a listener and every '
+                       'recorded topic exists, or after a discovery timeout.')
     p.add_argument('bag')
     p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (default 1)')
     p.add_argument('--clock', action='store_true', help='publish /clock from the bag times')
