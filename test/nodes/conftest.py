@@ -108,8 +108,8 @@ class Ros:
 
     def spin_for(self, seconds):
         end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
+        while (left := end - time.monotonic()) > 0.0:
+            self.executor.spin_once(timeout_sec=min(0.01, left))
 
     def spin_until(self, predicate, timeout, what='condition'):
         end = time.monotonic() + timeout

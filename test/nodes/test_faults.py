@@ -82,11 +82,11 @@ def test_a_backwards_clock_times_out_into_a_shaped_stop(ros, procs):
     """use_sim_time, moving at 0.8 m/s, /clock jumps back 10 s: the zero commands that follow
     are accepted (not stale), the output stops shaped, a clock jump is counted and WARN."""
     _, out, diag, cmd, clock = sim_harness(ros, procs)
-    clock.run(6.0, cmd, 0.8)
+    clock.run(6.0, cmd, 0.8, wall=0.005)  # sim time at twice the wall's: the node ticks on it
     assert out[-1].linear.x == pytest.approx(0.8, abs=1e-3)
     n = len(out)
     clock.ns -= 10_000_000_000
-    clock.run(8.0, cmd, 0.0)
+    clock.run(8.0, cmd, 0.0, wall=0.005)
     x = np.array([m.linear.x for m in out[n - 1:]])
     assert x[-1] == 0.0
     assert np.abs(np.diff(x)).max() <= 10 * SLEW
