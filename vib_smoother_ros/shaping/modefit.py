@@ -91,7 +91,7 @@ def fit_modes(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]]
     span = max(float(t[-1] - t[0]), 1e-9)
     lo = np.r_[np.ravel([(-0.05 * w, 0.5 * w) for w in wd0]), [0.5 / span] * len(decays)]
     hi = np.r_[np.ravel([(0.5 * w, 1.5 * w) for w in wd0]), [2.0 * wd0[0]] * len(decays)]
-    from scipy.optimize import least_squares  # here: 0.6 s that a node without tracking never needs
+    from scipy.optimize import least_squares  # on first use (designs.load_solvers)
 
     sol = least_squares(resid, np.clip(p0, lo + 1e-12, hi - 1e-12), jac=jac, bounds=(lo, hi),
                         x_scale=np.abs(p0) + 1e-3, xtol=1e-10, ftol=1e-10)
