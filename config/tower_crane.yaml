@@ -56,7 +56,7 @@ smoother:
     deadband: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     # no command for this long: shaped stop to zero [s] [0.01, 60.0]
     command_timeout_s: 0.5
-    # the drive's own command watchdog: with no command for this long it stops on its own (plant_node: its command_timeout_s); a longer gap between ticks (a stall) restarts the output from zero, a shorter one is caught up, as the drive still holds the last command [s] [0.01, 60.0]
+    # the drive's own command watchdog: with no command for this long it stops on its own (plant_node: its command_timeout_s); a longer gap between ticks (a stall) restarts the output from zero, a shorter one is caught up, as the drive still holds the last command; at least two tick periods [s] [0.01, 60.0]
     drive_timeout_s: 1.0
     # shaping, or bypass (limits only) (shaping|bypass)
     mode: "shaping"

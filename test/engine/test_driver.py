@@ -486,6 +486,31 @@ def test_a_fault_while_applying_inputs_ramps_to_zero_and_the_tick_returns(monkey
     assert out[-1] == 0.0
 
 
+def test_a_shaped_value_that_is_not_finite_is_a_fault_that_ramps_to_zero(monkeypatch):
+    """Review finding (from the code): a NaN shaped value passed the speed clamp (abs(nan) >
+    vmax is False) and the output slew then walked the command 1.1 x the acceleration limit a
+    tick, without end.  No input is known to make one; should one appear, it is a fault: the
+    last output ramps to zero within the limits and every command stays finite."""
+    from vib_smoother_ros.engine import streaming
+
+    d = driver(shaper='two-piece')
+    for k in range(400):
+        d.command(k * P, [0.5, 0, 0, 0, 0, 0])
+        d.tick(k * P)
+    last = float(d.tick(400 * P).command[0])
+    assert last > 0.1
+    monkeypatch.setattr(streaming.Pipeline, 'step', lambda *_a: math.nan)
+    out = []
+    for k in range(401, 800):
+        d.command(k * P, [0.5, 0, 0, 0, 0, 0])
+        out.append(float(d.tick(k * P).command[0]))
+    assert d.stats.faults >= 1
+    assert 'not finite' in d.last_fault
+    assert np.all(np.isfinite(out))
+    assert np.all(np.abs(np.diff([last, *out])) <= 0.5 / 100 + 1e-12)
+    assert out[-1] == 0.0
+
+
 def test_a_swing_no_pendulum_has_is_skipped_by_the_tracker():
     """Review finding: a finite but huge swing (1e200 rad, a corrupt joint_states value) made
     the fit's SVD raise; a sample beyond pi rad is skipped like a NaN one."""

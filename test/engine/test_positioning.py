@@ -338,3 +338,48 @@ def test_move_to_retries_after_a_hoist_without_the_distance_correction(operator)
         eng.set_position(k * P, 0, x)
     assert x == pytest.approx(10.0, abs=eng.config.move_tolerance)
     assert eng.idle
+
+
+@pytest.mark.parametrize(('off', 'on'), [
+    ({'mode': 'bypass'}, {'mode': 'shaping'}),
+    ({'axes': ()}, {'axes': ('linear.x',)}),
+    ({'conserve_distance': False}, {'conserve_distance': True}),
+], ids=['bypass', 'axis not shaped', 'conserve_distance off'])
+def test_a_debt_run_up_while_the_correction_was_off_is_not_paid_when_it_comes_back(off, on):
+    """Review finding: with the correction off (bypass, the axis not shaped, conserve_distance
+    false) the debt of a change mid-move (the switch to bypass dropped 3 m of shaped output in
+    flight; a hoist from 3 m to 12 m) stayed on the books, and turning the correction back on
+    paid it at once: the idle crane moved 2.7-3 m on a zero command.  It is forgiven then."""
+    eng = engine(shaper='two-piece', max_length_rate_mps=50.0)
+    base = eng.config
+    out = []
+    for k in range(6000):
+        if k == 150:
+            eng.reconfigure(base.replace(**off))
+            eng.set_length(k * P, 12.0)
+        if k == 3000:
+            assert eng.idle
+            assert abs(eng.status().axes[0].distance_shift) > 1.0  # a debt to forgive
+            eng.reconfigure(base.replace(**on))
+        eng.set_command(k * P, [0.8 if k < 500 else 0.0, 0, 0, 0, 0, 0])
+        out.append(eng.tick(k * P)[0])
+    assert not any(out[3000:])
+    assert eng.status().axes[0].distance_shift == 0.0
+
+
+def test_an_axis_in_bypass_with_a_debt_rests_and_rereads_its_position():
+    """Review finding: an axis in bypass with a debt on the books (bypass switched on mid-move)
+    never counted as at rest, so its position offset was never read again at rest (nor would a
+    move_to retry).  A crane pushed 5 m while at rest: the predicted stop follows it."""
+    eng = engine(shaper='two-piece')
+    eng.set_position(0, 0, 0.0)
+    x = 0.0
+    for k in range(3000):
+        if k == 300:
+            eng.reconfigure(eng.config.replace(mode='bypass'))
+        eng.set_command(k * P, [0.8 if k < 500 else 0.0, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        eng.set_position(k * P, 0, x + (5.0 if k >= 2500 else 0.0))
+    assert eng.idle
+    assert abs(eng.status().axes[0].distance_shift) > 1.0
+    assert eng.stop_positions()[0] == pytest.approx(x + 5.0, abs=1e-9)

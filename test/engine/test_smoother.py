@@ -343,7 +343,9 @@ def test_same_inputs_give_bit_identical_outputs_in_fresh_processes():
     ({'axis_shapers': 'linear.z=zv'}, 'axis_shapers'),
     ({'rate_hz': 5.0, 'tuning': 'frequency', 'frequency_hz': 3.0}, 'rate_hz'),
     ({'max_acceleration': [1e-6] * 6}, 'max_acceleration 1e-06 on linear.x takes 1e.06 s to stop'),
-    ({'max_velocity': [0.0, 6.1, 0, 0, 0, 0], 'max_acceleration': [0.1] * 6}, 'on linear.y')])
+    ({'max_velocity': [0.0, 6.1, 0, 0, 0, 0], 'max_acceleration': [0.1] * 6}, 'on linear.y'),
+    # review finding: at 50 Hz every tick was a stall, and the crane never moved
+    ({'rate_hz': 50.0, 'drive_timeout_s': 0.03}, r'drive_timeout_s \(0.03 s\) must be at least two')])
 def test_config_errors_name_the_field(values, field):
     """A configuration error names the field before anything runs."""
     with pytest.raises(ConfigError, match=field):

@@ -147,7 +147,8 @@ class SmootherConfig:
                                    'this long it stops on its own (plant_node: its '
                                    'command_timeout_s); a longer gap between ticks (a stall) '
                                    'restarts the output from zero, a shorter one is caught up, '
-                                   'as the drive still holds the last command [s]', lo=0.01,
+                                   'as the drive still holds the last command; at least two '
+                                   'tick periods [s]', lo=0.01,
                                    hi=60.0)
     mode: str = param('shaping', 'shaping, or bypass (limits only)', choices=MODES)
     synchronize_axes: bool = param(True, 'give every shaped axis the longest kernel, so '
@@ -270,6 +271,10 @@ class SmootherConfig:
                 raise ConfigError(f'max_acceleration {a:g} on {axis} takes {v / a:.3g} s to stop '
                                   f'from its max_velocity {v:g}: at most {MAX_STOP_S:g} s (a '
                                   'timeout stop would take that long)')
+        if self.drive_timeout_s < 2.0 / self.rate_hz:
+            raise ConfigError(f'drive_timeout_s ({self.drive_timeout_s:g} s) must be at least two '
+                              f'tick periods ({2.0 / self.rate_hz:g} s at {self.rate_hz:g} Hz): '
+                              'every late tick would count as a stall and restart from zero')
         if self.min_length_m >= self.max_length_m:
             raise ConfigError(f'min_length_m ({self.min_length_m}) must be below max_length_m '
                               f'({self.max_length_m})')

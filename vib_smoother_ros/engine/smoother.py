@@ -87,6 +87,12 @@ def _same_design(old: Kernel, new: Kernel) -> bool:
             and old.damping_ratio == new.damping_ratio)
 
 
+def _corrects(config: SmootherConfig, axis: int) -> bool:
+    """Whether the distance correction acts on ``axis`` under ``config`` (a shaped axis, not in
+    bypass, with ``conserve_distance``)."""
+    return config.conserve_distance and config.mode != 'bypass' and axis in config.shaped
+
+
 def _ramp_moment(w: float, step: float) -> float:
     r""":math:`\sum_k k\,\delta_k` of the ramp :math:`w \to 0` in decrements of at most ``step``."""
     if w == 0.0:
@@ -347,6 +353,10 @@ class CommandSmoother:
                 self._lengths[k] = configured
         if old is not config and config.cable_length_m != old.cable_length_m:
             self._length_param_ignored = self.length_live
+        for i, ax in enumerate(self._axes):  # a debt run up while nothing paid it back is
+            if _corrects(config, i) and not _corrects(old, i):  # forgiven, not paid now: the
+                ax.err -= ax.shift  # crane would move on a zero command (README, Positioning)
+                ax.shift = 0.0
 
     # ----------------------------------------------------------------------------- moves
     def move_by(self, axis: int, distance: float) -> str:
@@ -460,7 +470,8 @@ class CommandSmoother:
                 target = 0.0
                 self._cancel_move(ax)
         if (target == 0.0 and ax.u == 0.0 and ax.c == 0.0 and ax.y == 0.0 and ax.out == 0.0
-                and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or not cfg.conserve_distance)
+                and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or kernel is None
+                                     or not cfg.conserve_distance)
                 and (not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)))):
             # at rest and staying there: nothing to scatter (the common case for most axes)
             ax.limiting = False
@@ -502,6 +513,8 @@ class CommandSmoother:
             pass  # holding still at a steady command: nothing is on its way
         else:
             self._shape(ax, kernel, d, t, warp)
+        if not math.isfinite(ax.y):  # no input makes one, but NaN would pass the speed clamp
+            raise FloatingPointError(f'the shaped value on {AXES[i]} is not finite')
         ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
         ax.err += (ax.out - ax.u) * dt
         ax.x_cmd += ax.out * dt
