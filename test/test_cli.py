@@ -384,6 +384,28 @@ def test_filter_bad_logs_are_one_line_errors(tmp_path, content, words):
     assert sorted(p.name for p in tmp_path.iterdir()) == ['in.csv']
 
 
+@pytest.mark.parametrize('gap', ['inf', '1e301'])
+def test_a_max_gap_beyond_a_day_is_refused(tmp_path, gap):
+    """Review finding: ``--max-gap inf`` (or 1e301) let a row stamped 1e300 s through, and the
+    run's end overflowed the tick count: a traceback.  One line and exit 2, nothing written."""
+    src, out = tmp_path / 'in.csv', tmp_path / 'o.csv'
+    src.write_text('t,linear.x\n0,1\n1e300,1\n')
+    one_line_error(run('filter', 'zv', '--frequency', '0.5', '--input', src, '--output', out,
+                       '--max-gap', gap, check=False), '--max-gap must be above 0 and at most')
+    assert not out.exists()
+
+
+def test_a_log_with_a_byte_order_mark_is_read(tmp_path):
+    """Review finding: a CSV saved by a spreadsheet with a UTF-8 byte-order mark was refused
+    ('no "t" column (header: \ufefft,linear.x)'); it is read like any other."""
+    src, out = tmp_path / 'in.csv', tmp_path / 'o.csv'
+    write_log(src, [(k * 0.01, 0.5 if k < 50 else 0.0) for k in range(100)], 't,linear.x')
+    src.write_bytes(b'\xef\xbb\xbf' + src.read_bytes())
+    run('filter', 'zv', '--frequency', '1', '--input', src, '--output', out)
+    assert read_csv(out).dtype.names == ('t', 'linearx')
+    assert read_csv(out)['linearx'].max() > 0.1  # the rows were read, not only the header
+
+
 def test_outputs_are_never_replaced_without_overwrite(tmp_path):
     """An existing output is refused (exit 2, one line) unless --overwrite; an output that is
     its input is always refused; the refused file is left as it was."""
@@ -630,7 +652,7 @@ def test_simulate_refuses_a_diverging_model_a_wild_gap_and_takes_list_values(tmp
     one_line_error(run('simulate', 'bridge_crane', '--input', ns, '--output', out,
                        check=False), 'gap', '--max-gap')
     one_line_error(run('simulate', 'bridge_crane', '--input', src, '--output', out,
-                       '--max-gap', '0', check=False), '--max-gap must be positive')
+                       '--max-gap', '0', check=False), '--max-gap must be above 0')
     eta = '[1, 1, 0, 0, 0, 0, 1, 1]'
     assert run('modes', 'flexible_link', '--set', f'eta={eta}').returncode == 0
     one_line_error(run('modes', 'flexible_link', '--set', 'eta=[1, 1]', check=False), 'eta')

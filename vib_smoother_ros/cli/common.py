@@ -133,17 +133,23 @@ def add_params_argument(p: argparse.ArgumentParser, what: str, *, required: bool
                    help=f'{what} (repeat for more files; later files win)')
 
 
+MAX_GAP_LIMIT_S: Final = 86_400.0
+"""The largest ``--max-gap`` [s]: a day of ticks is minutes of work; ``inf`` would let a stray
+stamp make the run endless (and its end overflowed the tick count)."""
+
+
 def add_max_gap_argument(p: argparse.ArgumentParser, between: str) -> None:
     """``--max-gap S``: the longest gap ``between`` inputs (default :data:`MAX_GAP_S`)."""
     p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',
                    help=f'refuse a gap between {between} longer than this [s] (default '
-                   f'{MAX_GAP_S:g})')
+                   f'{MAX_GAP_S:g}, at most {MAX_GAP_LIMIT_S:g})')
 
 
 def max_gap_s(args: argparse.Namespace) -> float:
-    """The ``--max-gap`` given, checked positive."""
-    if not args.max_gap > 0.0:
-        raise CliError(f'--max-gap must be positive, got {args.max_gap}')
+    """The ``--max-gap`` given, checked in (0, :data:`MAX_GAP_LIMIT_S`]."""
+    if not 0.0 < args.max_gap <= MAX_GAP_LIMIT_S:
+        raise CliError(f'--max-gap must be above 0 and at most {MAX_GAP_LIMIT_S:g} s, got '
+                       f'{args.max_gap}')
     return float(args.max_gap)
 
 

@@ -63,7 +63,7 @@ def rows(path: str | Path, *, max_gap_s: float = math.inf
     path = Path(path)
     csv.field_size_limit(FIELD_LIMIT)
     try:
-        fh = path.open(newline='')
+        fh = path.open(newline='', encoding='utf-8-sig')  # a spreadsheet's byte-order mark
     except FileNotFoundError:
         raise CliError(f'{path}: no such file') from None
     except OSError as err:
