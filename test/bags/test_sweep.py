@@ -180,6 +180,27 @@ def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path)
     assert data['finished'] < data['runs'] == 60
 
 
+def test_a_worker_that_died_is_one_line_and_the_finished_runs_are_written(corpus, tmp_path,
+                                                                         monkeypatch):
+    """The command line's side of a killed worker: exit 2, one line that says so, and the runs
+    finished before it written (``complete`` false), as after a Ctrl-C."""
+    from vib_smoother_ros.bags import sweep
+
+    def dies_after_one(todo, _workers, done):
+        done(todo[0], sweep.run_job(todo[0]))
+        raise sweep.WorkerDiedError('a worker ended without its run\'s result (exit code -9)')
+
+    monkeypatch.setattr(sweep, 'run_local', dies_after_one)
+    proc = in_process('sweep', corpus / 'one', corpus / 'two', '--params', CONFIG, '--plant',
+                      'bridge_crane', '--grid', 'shaper=zv', '--workers', '2', '--output',
+                      tmp_path / 'out', '--quiet')
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1
+    assert 'exit code -9); the finished runs were written' in proc.stderr
+    data = json.loads((tmp_path / 'out' / 'results.json').read_text())
+    assert (data['finished'], data['runs'], data['complete']) == (1, 2, False)
+
+
 def test_a_folder_gives_its_bags_and_mcap_files_and_names_what_it_skips(corpus, tmp_path):
     """Review finding: a single ``.mcap`` (which replay reads) was refused as a sweep argument
     and skipped without a word inside a folder, as was any folder that is no bag.  Both are
@@ -202,3 +223,38 @@ def test_a_folder_gives_its_bags_and_mcap_files_and_names_what_it_skips(corpus, 
     rows = json.loads((tmp_path / 'out' / 'results.json').read_text())['rows']
     assert {Path(r['bag']).name for r in rows} == {'a_bag', 'b_file.mcap'}
     assert all(r['error'] == '' for r in rows)
+
+
+
+_KILLED_WORKERS = '''
+import multiprocessing, sys
+from vib_smoother_ros.bags.sweep import Job, WorkerDiedError, run_local
+config = (sys.argv[1],)
+todo = [Job(0, sys.argv[2], (('shaper', 'zv'),), config, 'bridge_crane'),
+        Job(1, sys.argv[3], (('shaper', 'zv'),), config, 'bridge_crane')]
+got = []
+def done(job, rows):
+    got.append(job.index)
+    for worker in multiprocessing.active_children():  # as an out-of-memory killer would
+        worker.kill()
+if __name__ == '__main__':
+    try:
+        run_local(todo, 2, done)
+    except WorkerDiedError as err:
+        print(got, err)
+'''
+
+
+def test_a_killed_worker_ends_the_sweep_with_one_line_not_a_hang(tmp_path):
+    """multiprocessing's Pool never returns when a worker is killed during a run (it starts
+    another, and waits for the lost result without end).  The sweep's own workers: a killed
+    one ends the sweep at once, and the command says so in one line (the finished runs are
+    written)."""
+    script = tmp_path / 'sweep_killed.py'
+    script.write_text(_KILLED_WORKERS)
+    proc = subprocess.run([sys.executable, str(script), str(CONFIG), str(ROOT / 'bags' / 'inching'),
+                           str(ROOT / 'bags' / 'random_teleop')], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith('[0] a worker ended without its run')
+

@@ -16,6 +16,7 @@ import math
 import signal
 import tempfile
 import threading
+import traceback
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ from vib_smoother_ros.plants.simulate import DivergenceError
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable, Iterator, Sequence
+    from multiprocessing.connection import Connection
 
     from vib_smoother_ros.params import Value
 
@@ -41,6 +43,10 @@ RUN_ERRORS: Final = (BagError, ConfigError, ParamError, ParamsFileError, OSError
                      DivergenceError)
 RESULT_FILES: Final = frozenset({'results.csv', 'results.json', 'pareto.png'})
 """What a sweep writes into its output folder."""
+
+
+class WorkerDiedError(RuntimeError):
+    """A local worker ended without its run's result (killed, out of memory)."""
 
 
 def is_sweep_dir(path: Path) -> bool:
@@ -132,32 +138,87 @@ def _workers_deaf_to_ctrl_c() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _run_indexed(job: Job) -> tuple[Job, list[dict[str, Any]]]:
-    """:func:`run_job` for a pool, which gives results in the order they finish."""
-    return job, run_job(job)
+def _serve(conn: Connection) -> None:
+    """A local worker: runs each job it is sent until it is sent None; a run that raises (a bug:
+    run_job turns bad input into error rows) is sent back as its traceback, and the worker ends."""
+    while True:
+        try:
+            job = conn.recv()
+        except EOFError:  # the sweep has gone
+            return
+        if job is None:
+            return
+        try:
+            conn.send((job, run_job(job)))
+        except Exception:
+            conn.send((job, traceback.format_exc()))
+            return
 
 
 def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[str, Any]]], None]
               ) -> None:
-    """Run on this machine: inline for one worker, else a pool of ``workers`` processes, which
-    a Ctrl-C (or any error) terminates at once: the runs under way are lost either way."""
+    """Run on this machine: inline for one worker, else on ``workers`` processes, each sent its
+    next job when it returns its last.  A Ctrl-C (or any error) kills them at once: the runs
+    under way are lost either way.
+
+    Each worker has its own pipe, and no lock is shared: multiprocessing's Pool shares one for
+    its task queue, which an idle worker holds while it waits, and whose ``terminate`` then
+    waited for it without end (a sweep ignored the first Ctrl-C near its end).
+
+    Raises
+    ------
+    WorkerDiedError
+        When a worker ends without its run's result.
+    RuntimeError
+        When a run raises (a bug; with the run's traceback).
+    """
     if workers <= 1:
         for job in todo:
             done(job, run_job(job))
         return
     import multiprocessing
+    from multiprocessing.connection import wait
 
-    with _workers_deaf_to_ctrl_c():  # the pool starts its processes here
-        pool = multiprocessing.get_context('spawn').Pool(workers)
+    ctx = multiprocessing.get_context('spawn')
+    procs: dict[Connection, multiprocessing.process.BaseProcess] = {}
+    pending = iter(todo)
     try:
-        for job, rows in pool.imap_unordered(_run_indexed, todo):
-            done(job, rows)
-        pool.close()
+        with _workers_deaf_to_ctrl_c():
+            for _ in range(min(workers, len(todo))):
+                mine, theirs = ctx.Pipe()
+                proc = ctx.Process(target=_serve, args=(theirs,), daemon=True)
+                proc.start()
+                theirs.close()
+                procs[mine] = proc
+        busy = set()
+        for conn in procs:
+            conn.send(next(pending))
+            busy.add(conn)
+        while busy:
+            ready = set(wait([*busy, *(procs[c].sentinel for c in busy)]))
+            for conn in [c for c in busy if c in ready or procs[c].sentinel in ready]:
+                try:
+                    job, rows = conn.recv()
+                except EOFError:
+                    procs[conn].join()
+                    raise WorkerDiedError(f'a worker ended without its run\'s result (exit code '
+                                     f'{procs[conn].exitcode}: killed, or out of memory?)'
+                                     ) from None
+                if isinstance(rows, str):
+                    raise RuntimeError(f'a run of {job.bag} failed in a sweep worker:\n{rows}')
+                nxt = next(pending, None)
+                conn.send(nxt)
+                if nxt is None:
+                    busy.discard(conn)
+                done(job, rows)
     except BaseException:
-        pool.terminate()
+        for proc in procs.values():
+            proc.kill()
         raise
     finally:
-        pool.join()
+        for conn, proc in procs.items():
+            proc.join()
+            conn.close()
 
 
 def run_dask(todo: Sequence[Job], address: str, workers: int,

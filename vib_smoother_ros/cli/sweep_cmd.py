@@ -15,6 +15,7 @@ from vib_smoother_ros.bags.io import staged
 from vib_smoother_ros.bags.sweep import (
     METRICS,
     Job,
+    WorkerDiedError,
     bags_under,
     is_sweep_dir,
     jobs,
@@ -123,6 +124,7 @@ def run_sweep(args: argparse.Namespace) -> None:
             raise CliError(f'--grid {values}: {str(err).removeprefix("-p: ")}') from None
     results: dict[int, list[dict[str, Any]]] = {}
     interrupted = False
+    died = ''
     with staged(args.output, overwrite=args.overwrite, inputs=[*bags, *args.params],
                 kind=is_sweep_dir) as out, \
             progress_bar(args, f'sweep ({len(todo)} runs)') as bar:
@@ -146,10 +148,12 @@ def run_sweep(args: argparse.Namespace) -> None:
                 run_local(todo, args.workers, done)
         except KeyboardInterrupt:
             interrupted = True
+        except WorkerDiedError as err:
+            died = str(err)
         rows = ordered(results)
         meta = {'grid': dict(grid), 'params': list(map(str, args.params)), 'plant': args.plant,
                 'bags': [str(b) for b in bags], 'runs': len(todo), 'finished': len(results),
-                'complete': not interrupted}
+                'complete': not (interrupted or died)}
         _write(out, rows, names, meta, args.plot)
     failed = sum(1 for r in rows if r['error'])
     print(f'{len(results)} of {len(todo)} runs ({len(bags)} bag(s) x '
@@ -158,6 +162,8 @@ def run_sweep(args: argparse.Namespace) -> None:
     if interrupted:
         print('vib-smoother sweep: interrupted; the finished runs were written', file=sys.stderr)
         raise SystemExit(130)
+    if died:
+        raise CliError(f'{died}; the finished runs were written')
     if rows and failed == len(rows):  # written, but nothing to compare: say so, and fail
         hint = '' if args.plant else ' (give --plant MODEL: the swing is measured on a plant)'
         raise CliError(f'every run failed{hint}; the error column says why')
