@@ -188,7 +188,7 @@ def test_a_worker_that_died_is_one_line_and_the_finished_runs_are_written(corpus
 
     def dies_after_one(todo, _workers, done):
         done(todo[0], sweep.run_job(todo[0]))
-        raise sweep.WorkerDiedError('a worker ended without its run\'s result (exit code -9)')
+        raise sweep.WorkerDiedError('a worker ended unexpectedly (exit code -9)')
 
     monkeypatch.setattr(sweep, 'run_local', dies_after_one)
     proc = in_process('sweep', corpus / 'one', corpus / 'two', '--params', CONFIG, '--plant',
@@ -256,5 +256,5 @@ def test_a_killed_worker_ends_the_sweep_with_one_line_not_a_hang(tmp_path):
                            str(ROOT / 'bags' / 'random_teleop')], cwd=ROOT, capture_output=True,
                           text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.startswith('[0] a worker ended without its run')
+    assert proc.stdout.startswith('[0] a worker ended unexpectedly (exit code -9')
 

@@ -32,6 +32,7 @@ from vib_smoother_ros.params_file import ParamsFileError
 from vib_smoother_ros.plants.simulate import DivergenceError
 
 if TYPE_CHECKING:
+    import multiprocessing.process
     from collections.abc import Callable, Iterable, Iterator, Sequence
     from multiprocessing.connection import Connection
 
@@ -46,7 +47,7 @@ RESULT_FILES: Final = frozenset({'results.csv', 'results.json', 'pareto.png'})
 
 
 class WorkerDiedError(RuntimeError):
-    """A local worker ended without its run's result (killed, out of memory)."""
+    """A local worker ended unasked (killed, out of memory): its run's result is lost."""
 
 
 def is_sweep_dir(path: Path) -> bool:
@@ -155,20 +156,27 @@ def _serve(conn: Connection) -> None:
             return
 
 
+def _died(proc: multiprocessing.process.BaseProcess) -> WorkerDiedError:
+    """The error for a local worker that ended unasked (its exit code once it is reaped)."""
+    proc.join()
+    return WorkerDiedError(f'a worker ended unexpectedly (exit code {proc.exitcode}: killed, or '
+                           'out of memory?)')
+
+
 def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[str, Any]]], None]
               ) -> None:
     """Run on this machine: inline for one worker, else on ``workers`` processes, each sent its
     next job when it returns its last.  A Ctrl-C (or any error) kills them at once: the runs
     under way are lost either way.
 
-    Each worker has its own pipe, and no lock is shared: multiprocessing's Pool shares one for
-    its task queue, which an idle worker holds while it waits, and whose ``terminate`` then
-    waited for it without end (a sweep ignored the first Ctrl-C near its end).
+    Each worker has its own pipe, and the sweep waits on the pipes and the processes alike, so a
+    worker that dies ends the sweep (multiprocessing's Pool, used before, started another and
+    waited for the lost result without end).
 
     Raises
     ------
     WorkerDiedError
-        When a worker ends without its run's result.
+        When a worker ends unasked.
     RuntimeError
         When a run raises (a bug; with the run's traceback).
     """
@@ -200,17 +208,17 @@ def run_local(todo: Sequence[Job], workers: int, done: Callable[[Job, list[dict[
                 try:
                     job, rows = conn.recv()
                 except EOFError:
-                    procs[conn].join()
-                    raise WorkerDiedError(f'a worker ended without its run\'s result (exit code '
-                                     f'{procs[conn].exitcode}: killed, or out of memory?)'
-                                     ) from None
+                    raise _died(procs[conn]) from None
                 if isinstance(rows, str):
                     raise RuntimeError(f'a run of {job.bag} failed in a sweep worker:\n{rows}')
+                done(job, rows)
                 nxt = next(pending, None)
-                conn.send(nxt)
+                try:
+                    conn.send(nxt)
+                except BrokenPipeError:
+                    raise _died(procs[conn]) from None
                 if nxt is None:
                     busy.discard(conn)
-                done(job, rows)
     except BaseException:
         for proc in procs.values():
             proc.kill()
