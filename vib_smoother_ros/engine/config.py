@@ -148,8 +148,7 @@ class SmootherConfig:
                                    'command_timeout_s); a longer gap between ticks (a stall) '
                                    'restarts the output from zero, a shorter one is caught up, '
                                    'as the drive still holds the last command; at least two '
-                                   'tick periods [s]', lo=0.01,
-                                   hi=60.0)
+                                   'tick periods [s]', lo=0.01, hi=60.0)
     mode: str = param('shaping', 'shaping, or bypass (limits only)', choices=MODES)
     synchronize_axes: bool = param(True, 'give every shaped axis the longest kernel, so '
                                    'diagonal moves stay on their line')

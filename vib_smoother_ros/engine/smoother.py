@@ -188,6 +188,11 @@ class _Axis:
         self.plan_hoist: tuple[float, float, float] | None = None
         self.plan_swing: Swing | None = None
 
+    def forgive(self) -> None:
+        """Drop the distance debt (``shift``): nothing will pay it back."""
+        self.err -= self.shift
+        self.shift = 0.0
+
 
 class CommandSmoother:
     """Causal, per-axis command smoother with live bumpless retune (module docstring).
@@ -355,8 +360,7 @@ class CommandSmoother:
             self._length_param_ignored = self.length_live
         for i, ax in enumerate(self._axes):  # a debt run up while nothing paid it back is
             if _corrects(config, i) and not _corrects(old, i):  # forgiven, not paid now: the
-                ax.err -= ax.shift  # crane would move on a zero command (README, Positioning)
-                ax.shift = 0.0
+                ax.forgive()  # crane would move on a zero command (README, Positioning)
 
     # ----------------------------------------------------------------------------- moves
     def move_by(self, axis: int, distance: float) -> str:
@@ -443,8 +447,8 @@ class CommandSmoother:
                 self._cancel_move(ax)
             out[i] = self._axis_tick(i, ax, kernels.get(i), t, stopping)
             if stopping and not ax.move_end:  # a lost operator or a halt forgives the debt,
-                ax.err -= ax.shift  # and what the stop adds: no correction when commands come
-                ax.shift = 0.0  # back (a target move is a command of its own, kept to its end)
+                ax.forgive()  # and what the stop adds: no correction when commands come back
+                # (a target move is a command of its own, kept to its end)
         self._tick += 1
         return np.array(out)
 
@@ -470,8 +474,7 @@ class CommandSmoother:
                 target = 0.0
                 self._cancel_move(ax)
         if (target == 0.0 and ax.u == 0.0 and ax.c == 0.0 and ax.y == 0.0 and ax.out == 0.0
-                and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or kernel is None
-                                     or not cfg.conserve_distance)
+                and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or not _corrects(cfg, i))
                 and (not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)))):
             # at rest and staying there: nothing to scatter (the common case for most axes)
             ax.limiting = False
