@@ -396,6 +396,20 @@ def test_fast_loops_get_substeps_short_enough_for_rk4(name, values):
     assert err < 1e-6 * max(1.0, float(np.abs(tr.x).max()))
 
 
+@pytest.mark.parametrize('name', ['bridge_crane', 'double_pendulum', 'tower_crane', 'dual_crane'])
+@pytest.mark.parametrize('values', [{'cable_length_m': 0.05}, {'min_cable_m': 500.0},
+                                    {'cable_length_m': 2.0, 'min_cable_m': 2.0}],
+                         ids=['short-cable', 'high-stop', 'at-the-stop'])
+def test_a_cable_at_or_past_the_hoists_stop_is_refused(name, values):
+    """Each value is in its own range, but together they hang the load at or past the top
+    stop.  It was accepted, and the hoist's switch at the stop made the substep 80 ns:
+    ``simulate bridge_crane --set cable_length_m=0.05`` took ten minutes for 20 s."""
+    with pytest.raises(ValueError, match=r'cable_length_m .* must be longer than min_cable_m'):
+        make_plant(name, values)
+    assert make_plant(name, {**values, 'min_cable_m': 0.01, 'cable_length_m': 3.0}).max_step_s \
+        > 1e-3
+
+
 @pytest.mark.parametrize('name', ['bridge_crane', 'dual_crane'])
 @pytest.mark.parametrize(('tau', 'speed', 'limit'), [(0.05, 1.0, 0.5), (0.5, 1.0, 0.05),
                                                      (1.0, 2.0, 0.5)])

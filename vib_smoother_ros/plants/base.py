@@ -69,6 +69,23 @@ class DriveParams:
         check(self)
 
 
+def check_above_stop(cable_length_m: float, min_cable_m: float) -> None:
+    """Refuse a cable that starts at or past the hoist's top stop (no longer than ``min_cable_m``).
+
+    A load hung there is outside the model: the hoist law switches to braking at the stop
+    (:func:`~.kernels.hoist_acceleration`), a switch the Jacobian of :func:`stable_step_s` reads
+    as an eigenvalue of 10^6/s, and the simulation would crawl in sub-microsecond steps.
+
+    Raises
+    ------
+    ValueError
+        If ``cable_length_m <= min_cable_m``.
+    """
+    if cable_length_m <= min_cable_m:
+        raise ValueError(f'cable_length_m ({cable_length_m:g} m) must be longer than '
+                         f"min_cable_m ({min_cable_m:g} m), the hoist's top stop")
+
+
 class Plant(Protocol):
     """A simulated machine driven by the velocity command the drive would get.
 

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate, check_above_stop
 from vib_smoother_ros.plants.kernels import SuspendedLoad, suspension_point
 from vib_smoother_ros.types import G
 
@@ -54,6 +54,10 @@ class LoadParams(DriveParams):
     min_cable_m: float = param(0.5, 'the hoist stops at this cable length [m]', lo=0.01,
                                hi=500.0)
     planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
+
+    def __post_init__(self) -> None:
+        super(LoadParams, self).__post_init__()
+        check_above_stop(self.cable_length_m, self.min_cable_m)
 
     @property
     def rigging_m(self) -> float:

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vib_smoother_ros.params import param
-from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate
+from vib_smoother_ros.plants.base import Compiled, DriveParams, Joints, angle_and_rate, check_above_stop
 from vib_smoother_ros.plants.kernels import DualBar
 from vib_smoother_ros.types import G
 
@@ -69,6 +69,7 @@ class DualCraneParams(DriveParams):
 
     def __post_init__(self) -> None:
         super(DualCraneParams, self).__post_init__()
+        check_above_stop(self.cable_length_m, self.min_cable_m)
         if self.attach_m > self.bar_length_m:
             raise ValueError('attach_span_m must not exceed bar_length_m')
         if abs(self.span_m - self.attach_m) / 2 >= self.cable_length_m:
