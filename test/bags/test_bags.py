@@ -382,8 +382,11 @@ def test_a_params_file_without_the_smoother_is_said(tmp_path, content, sections)
     assert warnings == []
 
 
-def test_interrupted_replay_leaves_nothing(tmp_path):
-    """Ctrl-C during replay: exit 130, a one-line note, no output and no staging folder."""
+@pytest.mark.parametrize(('sig', 'status', 'word'), [('SIGINT', 130, 'interrupted'),
+                                                    ('SIGTERM', 143, 'terminated')])
+def test_interrupted_replay_leaves_nothing(tmp_path, sig, status, word):
+    """Ctrl-C during replay: exit 130, a one-line note, no output and no staging folder.  A
+    SIGTERM (kill, a service manager's stop) the same, exit 143: it left the staging folder."""
     import signal
     import time
 
@@ -399,10 +402,10 @@ def test_interrupted_replay_leaves_nothing(tmp_path):
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not list(tmp_path.glob('.out.partial*')):
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, sig))
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    assert 'interrupted' in err
+    assert proc.returncode == status, err
+    assert err == f'vib-smoother replay: {word}; no partial output was left\n'
     assert 'Traceback' not in err
     assert not out.exists()
     assert not list(tmp_path.glob('.out*'))

@@ -153,10 +153,15 @@ def test_a_sweep_whose_every_run_fails_writes_them_and_exits_2(corpus, tmp_path)
 
 
 @pytest.mark.serial  # two workers saturate both cores for seconds: live node tests would lag
-def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path):
+@pytest.mark.parametrize(('sig', 'status', 'word'), [('SIGINT', 130, 'interrupted'),
+                                                    ('SIGTERM', 143, 'terminated')])
+def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path, sig, status,
+                                                               word):
     """A terminal's Ctrl-C reaches the sweep and its workers alike (review findings: workers
     still importing printed tracebacks; told to ignore it, they kept the sweep waiting for the
-    runs under way).  Exit 130 soon after, one line, the finished runs written."""
+    runs under way).  Exit 130 soon after, one line, the finished runs written.  A SIGTERM to
+    the group (a service manager's stop) the same, exit 143: it killed the sweep with nothing
+    written."""
     import os
     import signal
     import time
@@ -168,12 +173,12 @@ def test_ctrl_c_to_the_process_group_ends_a_pool_sweep_at_once(corpus, tmp_path)
          f'vtol={values}', '--workers', '2', '--output', str(tmp_path / 'out'), '--quiet'],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     time.sleep(8.0)
-    os.killpg(proc.pid, signal.SIGINT)
+    os.killpg(proc.pid, getattr(signal, sig))
     t0 = time.monotonic()
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == status, err
     assert 'Traceback' not in err
-    assert err.strip().splitlines()[-1].endswith('interrupted; the finished runs were written')
+    assert err.strip().splitlines()[-1].endswith(f'{word}; the finished runs were written')
     assert time.monotonic() - t0 < 10.0  # not the remaining runs (tens of seconds of them)
     data = json.loads((tmp_path / 'out' / 'results.json').read_text())
     assert data['complete'] is False

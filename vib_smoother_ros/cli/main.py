@@ -1,8 +1,8 @@
 """Entry point of ``vib-smoother``: one subcommand per job, one-line errors with exit code 2.
 
 User errors (bad options, files, bags, parameters, designs) print one line naming the problem and
-exit 2; Ctrl-C exits 130 after the command has cleaned up (no partial output is left); anything
-else is a bug and keeps its traceback.
+exit 2; Ctrl-C exits 130 after the command has cleaned up (no partial output is left), a SIGTERM
+143 after the same clean-up; anything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from vib_smoother_ros.cli import (
     design_cmd,
     filter_cmd,
     identify_cmd,
+    interrupt_status,
     simulate_cmd,
     sweep_cmd,
     view_cmd,
@@ -79,11 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     except USER_ERRORS as err:
         print(f'vib-smoother {args.command}: error: {err}'.splitlines()[0], file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return _interrupted(args.command)
+    except KeyboardInterrupt as stop:
+        return _interrupted(args.command, stop)
     except Exception as err:
-        if _from_interrupt(err):  # numba re-raises an interrupt in its loader as SystemError
-            return _interrupted(args.command)
+        stop = _from_interrupt(err)
+        if stop is not None:  # numba re-raises an interrupt in its loader as SystemError
+            return _interrupted(args.command, stop)
         raise
     return 0
 
@@ -95,26 +97,29 @@ def _quiet_stdout() -> None:
     os.dup2(devnull, sys.stdout.fileno())
 
 
-def _from_interrupt(err: BaseException) -> bool:
-    """Whether ``err`` was raised while handling, or because of, a KeyboardInterrupt."""
+def _from_interrupt(err: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt ``err`` was raised while handling, or because of; None if none."""
     seen: set[int] = set()
     cause: BaseException | None = err
     while cause is not None and id(cause) not in seen:
         if isinstance(cause, KeyboardInterrupt):
-            return True
+            return cause
         seen.add(id(cause))
         cause = cause.__cause__ or cause.__context__
-    return False
+    return None
 
 
-def _interrupted(command: str) -> int:
-    print(f'vib-smoother {command}: interrupted; no partial output was left', file=sys.stderr)
+def _interrupted(command: str, stop: KeyboardInterrupt) -> int:
+    word, status = interrupt_status(stop)
+    print(f'vib-smoother {command}: {word}; no partial output was left', file=sys.stderr)
     # The interrupt can leave a library's objects half-built (numba's compiled kernels loading);
     # their destructors may then fail at exit, which Python would print as 'Exception ignored'
     # tracebacks after the line above.  The outputs are cleaned up by now.
     sys.unraisablehook = _quiet
-    return 130
+    return status
 
 
-if __name__ == '__main__':
-    sys.exit(main())
+if __name__ == '__main__':  # python -m: the console script's entry, SIGTERM handler included
+    from vib_smoother_ros.cli import run
+
+    sys.exit(run())

@@ -22,6 +22,7 @@ from vib_smoother_ros.bags.sweep import (
     ordered,
     plot_pareto,
 )
+from vib_smoother_ros.cli import interrupt_status
 from vib_smoother_ros.cli.common import (
     CliError,
     add_output_arguments,
@@ -123,7 +124,7 @@ def run_sweep(args: argparse.Namespace) -> None:
             values = ' '.join(f'{k}={v}' for k, v in combo)
             raise CliError(f'--grid {values}: {str(err).removeprefix("-p: ")}') from None
     results: dict[int, list[dict[str, Any]]] = {}
-    interrupted = False
+    interrupted: KeyboardInterrupt | None = None
     died = ''
     with staged(args.output, overwrite=args.overwrite, inputs=[*bags, *args.params],
                 kind=is_sweep_dir) as out, \
@@ -146,22 +147,23 @@ def run_sweep(args: argparse.Namespace) -> None:
             else:
                 from vib_smoother_ros.bags.sweep import run_local
                 run_local(todo, args.workers, done)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as stop:
+            interrupted = stop
         except WorkerDiedError as err:
             died = str(err)
         rows = ordered(results)
         meta = {'grid': dict(grid), 'params': list(map(str, args.params)), 'plant': args.plant,
                 'bags': [str(b) for b in bags], 'runs': len(todo), 'finished': len(results),
-                'complete': not (interrupted or died)}
+                'complete': interrupted is None and not died}
         _write(out, rows, names, meta, args.plot)
     failed = sum(1 for r in rows if r['error'])
     print(f'{len(results)} of {len(todo)} runs ({len(bags)} bag(s) x '
           f'{len(todo) // max(len(bags), 1)} combination(s)): {len(rows)} rows, {failed} '
           f'error row(s); written to {args.output}')
-    if interrupted:
-        print('vib-smoother sweep: interrupted; the finished runs were written', file=sys.stderr)
-        raise SystemExit(130)
+    if interrupted is not None:
+        word, status = interrupt_status(interrupted)
+        print(f'vib-smoother sweep: {word}; the finished runs were written', file=sys.stderr)
+        raise SystemExit(status)
     if died:
         raise CliError(f'{died}; the finished runs were written')
     if rows and failed == len(rows):  # written, but nothing to compare: say so, and fail
