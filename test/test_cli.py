@@ -696,3 +696,60 @@ def test_modes_json_matches_the_closed_forms(plant, sets, expected):
     w = [2 * math.pi * m['frequency_hz'] for m in out['modes']]
     assert w == sorted(w)
     assert w[:len(expected)] == pytest.approx(expected, rel=0.005)
+
+
+def _option_help(command, option):
+    from vib_smoother_ros.cli.main import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == 'command')
+    return next(a.help for a in sub.choices[command]._actions if option in a.option_strings)
+
+
+@pytest.mark.parametrize(('command', 'option', 'bounds', 'outside'), [
+    ('design', '--frequency', '0.01 to 100', '100.5'),
+    ('design', '--cable-length', '0.05 to 500', '0.04'),
+    ('sensitivity', '--level', 'above 0 and below 1', '1'),
+    ('sensitivity', '--max-ratio', 'above 1, at most 50', '51'),
+    ('move', '--max-velocity', 'above 0, at most 100', '0'),
+    ('move', '--max-acceleration', '1e-06 to 1000', '1001'),
+    ('filter', '--max-velocity', '0 to 100', '101'),
+    ('filter', '--max-acceleration', '1e-06 to 1000', '0'),
+])
+def test_help_gives_the_range_an_option_is_refused_outside(tmp_path, command, option, bounds,
+                                                           outside):
+    """Review finding: README says --help lists the ranges, and these options had none.  Each
+    help names its bounds, and a value just outside them is refused in one line."""
+    assert bounds in _option_help(command, option)
+    src = tmp_path / 'in.csv'
+    write_log(src, [(k * 0.05, 0.5 if k < 20 else 0.0) for k in range(60)], header='t,linear.x')
+    point = ('--cable-length', '5') if option == '--cable-length' else ('--frequency', '1')
+    base = {'design': ('design', 'zv', *point),
+            'sensitivity': ('sensitivity', 'zv', '--frequency', '1'),
+            'move': ('move', '--distance', '1', '--shaper', 'zv', '--frequency', '1',
+                     '--max-velocity', '1', '--max-acceleration', '1', '--output',
+                     tmp_path / 'm.csv'),
+            'filter': ('filter', 'zv', '--frequency', '1', '--input', src, '--output',
+                       tmp_path / 'f.csv')}[command]
+    args = list(base)
+    if option in args:
+        args[args.index(option) + 1] = outside
+    else:
+        args += [option, outside]
+    assert run(*base).returncode == 0  # the control: inside the bounds
+    proc = run(*args, check=False)
+    assert proc.returncode == 2, proc.stdout
+    assert proc.stderr.count('\n') == 1
+
+
+@pytest.mark.parametrize('command', ['simulate', 'sensitivity'])
+def test_compare_without_a_plot_is_refused(tmp_path, command):
+    """Review finding: --compare only draws in the plot, and without --plot it did nothing,
+    without a word.  Now one line, exit 2, and nothing written."""
+    src = tmp_path / 'cmd.csv'
+    write_log(src, [(k * 0.05, 0.5 if k < 20 else 0.0) for k in range(60)], header='t,linear.x')
+    args = {'simulate': ('simulate', 'bridge_crane', '--input', src, '--output',
+                         tmp_path / 'state.csv', '--compare', src),
+            'sensitivity': ('sensitivity', 'zv', '--frequency', '1', '--compare', 'zvd')}[command]
+    one_line_error(run(*args, check=False), '--compare', '--plot')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['cmd.csv']
+    assert run(*args, '--plot', tmp_path / 'p.png').returncode == 0  # with it: drawn

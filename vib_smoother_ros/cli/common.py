@@ -33,6 +33,13 @@ DESIGN_OPTIONS: Final = {'rigging_offset': 'rigging_offset_m', 'damping': 'dampi
                          'vtol': 'vtol', 'derivatives': 'derivatives'}
 
 
+def span(name: str, *, above: bool = False) -> str:
+    """The range of the smoother parameter ``name`` as help text says it: ``LO to HI``, or
+    ``above LO, at most HI`` where a command refuses the low end itself (``above``)."""
+    spec = BY_NAME[name]
+    return f'above {spec.lo:g}, at most {spec.hi:g}' if above else f'{spec.lo:g} to {spec.hi:g}'
+
+
 def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
                          required: bool = True, params: bool = False) -> None:
     """Options that name a design point: shaper, frequency or cable length, damping, vtol
@@ -41,9 +48,11 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
         p.add_argument('shaper', nargs=None if required else '?',
                        help='one of: ' + ' '.join(SHAPER_NAMES))
     src = p.add_mutually_exclusive_group(required=required)
-    src.add_argument('--frequency', type=float, metavar='HZ', help='design frequency [Hz]')
+    src.add_argument('--frequency', type=float, metavar='HZ',
+                     help=f'design frequency [Hz], {span("frequency_hz")}')
     src.add_argument('--cable-length', type=float, metavar='M',
-                     help='pendulum cable length [m]; frequency = sqrt(g/(L+offset))/(2 pi)')
+                     help=f'pendulum cable length [m], {span("cable_length_m")}; frequency = '
+                     'sqrt(g/(L+offset))/(2 pi)')
     for option, metavar, kind, what in (
             ('rigging_offset', 'M', float, 'added to the cable length [m] (hook and rigging)'),
             ('damping', 'Z', float, 'design damping ratio'),
@@ -51,7 +60,7 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
             ('derivatives', 'N', int, 'two-piece family order: 1 two-piece, 2 s2D, 3 s3D')):
         spec = BY_NAME[DESIGN_OPTIONS[option]]
         p.add_argument('--' + option.replace('_', '-'), type=kind, metavar=metavar,
-                       help=f'{what}, {spec.lo:g} to {spec.hi:g} (default: '
+                       help=f'{what}, {span(DESIGN_OPTIONS[option])} (default: '
                        f'{"the params, else " if params else ""}{spec.default:g})')
 
 
@@ -103,6 +112,12 @@ def offline_overrides() -> dict[str, float]:
             'length_timeout_s': 0.0}
 
 
+def check_compare(args: argparse.Namespace) -> None:
+    """``--compare`` only draws in the plot: refused without ``--plot`` (it did nothing)."""
+    if args.compare is not None and not args.plot:
+        raise CliError('--compare draws beside it in the plot: give --plot FILE.png too')
+
+
 def bag_output(path: str, option: str, note: str = '') -> None:
     """Check the name of a bag to write: it names the rosbag2 folder, so it has no ``.mcap``
     suffix (``X.mcap`` became a folder holding ``X.mcap.mcap``)."""
@@ -115,7 +130,7 @@ def add_rate_argument(p: argparse.ArgumentParser, what: str, *, params: bool = F
     params file's with ``params``)."""
     spec = BY_NAME['rate_hz']
     p.add_argument('--rate', type=float, default=None if params else spec.default, metavar='HZ',
-                   help=f'{what} [Hz], {spec.lo:g} to {spec.hi:g} (default: '
+                   help=f'{what} [Hz], {span("rate_hz")} (default: '
                    f'{"the params, else " if params else ""}{spec.default:g})')
 
 

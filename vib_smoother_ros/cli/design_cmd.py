@@ -12,6 +12,7 @@ from vib_smoother_ros.cli.common import (
     add_design_arguments,
     add_overwrite_argument,
     add_rate_argument,
+    check_compare,
     design_point,
     kernel_from_args,
     plot_file,
@@ -39,12 +40,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     p = sub.add_parser('sensitivity', help='residual vibration over frequency, insensitivity band')
     add_design_arguments(p)
-    p.add_argument('--level', type=float, default=0.05, help='band level (default 0.05)')
-    p.add_argument('--max-ratio', type=float, default=5.0,
-                   help='largest omega/omega_m examined (default 5)')
+    p.add_argument('--level', type=float, default=0.05, metavar='L',
+                   help='band level, above 0 and below 1 (default 0.05)')
+    p.add_argument('--max-ratio', type=float, default=5.0, metavar='R',
+                   help='largest omega/omega_m examined, above 1, at most 50 (default 5)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--plot', metavar='FILE.png', help='write sensitivity curves to a figure')
-    p.add_argument('--compare', default=DEFAULT_COMPARE,
+    p.add_argument('--compare', metavar='S2,S3,...',
                    help=f'shapers drawn beside it in the plot (default {DEFAULT_COMPARE})')
     add_overwrite_argument(p)
     p.set_defaults(func=run_sensitivity)
@@ -90,8 +92,10 @@ def run_sensitivity(args: argparse.Namespace) -> None:
         raise CliError(f'--level must be in (0, 1), got {args.level}')
     if not 1.0 < args.max_ratio <= 50.0:
         raise CliError(f'--max-ratio must be in (1, 50], got {args.max_ratio}')
+    check_compare(args)
     plot_file(args.plot, overwrite=args.overwrite)
-    unknown = [n for n in args.compare.split(',') if n and n not in SHAPER_NAMES]
+    compare = DEFAULT_COMPARE if args.compare is None else args.compare
+    unknown = [n for n in compare.split(',') if n and n not in SHAPER_NAMES]
     if unknown:
         raise CliError(f'--compare: unknown shaper {unknown[0]!r}; valid: {" ".join(SHAPER_NAMES)}')
     kernel = kernel_from_args(args)
@@ -104,7 +108,7 @@ def run_sensitivity(args: argparse.Namespace) -> None:
     if args.plot:
         from vib_smoother_ros.plots import plot_sensitivity
 
-        names = [args.shaper] + [s for s in args.compare.split(',') if s and s != args.shaper]
+        names = [args.shaper] + [s for s in compare.split(',') if s and s != args.shaper]
         kernels = [kernel_from_args(args, n) for n in names]
         write_plot(args.plot, lambda path: plot_sensitivity(
             kernels, str(path), level=args.level, max_ratio=args.max_ratio),

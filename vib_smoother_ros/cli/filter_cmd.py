@@ -19,6 +19,7 @@ from vib_smoother_ros.cli.common import (
     max_gap_s,
     offline_overrides,
     progress_bar,
+    span,
     tick_rate,
 )
 from vib_smoother_ros.engine.config import SmootherConfig
@@ -40,10 +41,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         'and limits (the options above then override it)')
     add_rate_argument(p, 'tick rate of the output', params=True)
     p.add_argument('--max-velocity', type=float, metavar='V',
-                   help='speed limit of every axis [m/s, rad/s] (default: the params, else 1)')
+                   help=f'speed limit of every axis [m/s, rad/s], {span("max_velocity")} '
+                   '(default: the params, else 1)')
     p.add_argument('--max-acceleration', type=float, metavar='A',
-                   help='acceleration limit of every axis [m/s^2, rad/s^2] (default: the params, '
-                   'else 0.5)')
+                   help='acceleration limit of every axis [m/s^2, rad/s^2], '
+                   f'{span("max_acceleration")} (default: the params, else 0.5)')
     add_max_gap_argument(p, 'rows')
     p.add_argument('--input', required=True, metavar='IN.csv', help='command log to smooth')
     p.add_argument('--output', required=True, metavar='OUT.csv', help='smoothed log to write')

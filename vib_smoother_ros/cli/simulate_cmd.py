@@ -20,11 +20,13 @@ from vib_smoother_ros.cli.common import (
     add_output_arguments,
     add_params_argument,
     add_rate_argument,
+    check_compare,
     design_values,
     distinct_outputs,
     max_gap_s,
     offline_overrides,
     plot_file,
+    span,
     tick_rate,
     write_plot,
 )
@@ -69,9 +71,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help='displacement [m or rad]')
     add_design_arguments(p, shaper=False)
     p.add_argument('--shaper', required=True, help='shaper or smoother (as for design)')
-    p.add_argument('--max-velocity', type=float, required=True, metavar='V', help='[m/s]')
+    p.add_argument('--max-velocity', type=float, required=True, metavar='V',
+                   help=f'speed limit [m/s], {span("max_velocity", above=True)}')
     p.add_argument('--max-acceleration', type=float, required=True, metavar='A',
-                   help='[m/s^2]')
+                   help=f'acceleration limit [m/s^2], {span("max_acceleration")}')
     add_rate_argument(p, 'tick rate')
     p.add_argument('--output', required=True, metavar='CMD.csv', help='command to write')
     p.add_argument('--json', action='store_true', help='print one JSON object')
@@ -125,6 +128,7 @@ def _run_log(plant: Plant, path: str, gap_s: float
 def run_simulate(args: argparse.Namespace) -> None:
     """Simulate (and the compared log), then write the state CSV and the plot through staging
     names: a bad compared log or plot name leaves nothing written."""
+    check_compare(args)
     distinct_outputs(output=args.output, plot=args.plot)
     inputs = [p for p in (args.input, *args.params, args.compare) if p]
     plot_file(args.plot, overwrite=args.overwrite, inputs=inputs)
