@@ -245,6 +245,17 @@ def test_a_command_topic_of_another_type_is_refused(crane_bag):
     assert p.stderr.count('\n') == 1, p.stderr
 
 
+def test_a_bag_named_twice_is_refused(crane_bag, tmp_path):
+    """Review finding: ``identify r2 r2`` fitted one bag's segments twice (twice the evidence
+    for one recording).  One line, exit 2, nothing written."""
+    bag, _ = crane_bag
+    p = cli('identify', bag, bag, '--output', tmp_path / 'tuning.yaml')
+    assert p.returncode == 2
+    assert p.stderr.count('\n') == 1, p.stderr
+    assert 'the bag is named twice' in p.stderr
+    assert not (tmp_path / 'tuning.yaml').exists()
+
+
 def test_an_axis_whose_swing_the_bag_lacks_is_refused(crane_bag):
     """Walkthrough finding: ``--axis angular.z`` on a bridge crane's bag fell back to swing_x and
     reported the trolley's swing as the slew's; it names the joints it looked for instead."""

@@ -77,7 +77,8 @@ def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus
 @pytest.mark.parametrize(('grid', 'word'), [
     ('shapr=zv', 'shapr'), ('shaper=zv,bogus', 'bogus'), ('shaper', 'NAME=V1,V2'),
     ('vtol=-1', 'vtol'), ('shaper=zv,[1', '--grid'), ('shaper={a', '--grid'),
-    ('axes=[linear.x]', 'single value'), ('shaper=1', '--grid shaper=1')])
+    ('axes=[linear.x]', 'single value'), ('shaper=1', '--grid shaper=1'),
+    ('shaper=zv,,zvd', 'an empty value')])
 def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word):
     """Unknown names and bad values fail before any run: one line, exit 2, no output."""
     proc = in_process('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
@@ -85,6 +86,19 @@ def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert word in proc.stderr
+    assert not (tmp_path / 'out').exists()
+
+
+@pytest.mark.parametrize('twice', [('one', 'one'), ('.', 'one')], ids=['named-twice',
+                                                                     'and-its-folder'])
+def test_a_bag_named_twice_is_refused(corpus, tmp_path, twice):
+    """Review finding: a bag named twice, or once and once by its folder, ran twice and wrote
+    its rows twice.  One line, exit 2, nothing written."""
+    proc = in_process('sweep', *(corpus / n for n in twice), '--params', CONFIG, '--grid',
+                      'shaper=zv', '--output', tmp_path / 'out')
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1
+    assert 'the bag is named twice' in proc.stderr
     assert not (tmp_path / 'out').exists()
 
 

@@ -202,6 +202,18 @@ def distinct_outputs(**outputs: str | None) -> None:
         seen[key] = option
 
 
+def distinct_bags(bags: Iterable[str | Path]) -> None:
+    """Refuse a bag named twice (or once itself and once in its folder): it would count twice
+    in a fit, or run twice in a sweep."""
+    seen: dict[Path, str | Path] = {}
+    for bag in bags:
+        key = Path(bag).resolve()
+        if key in seen:
+            also = '' if str(seen[key]) == str(bag) else f' (as {seen[key]})'
+            raise CliError(f'{bag}: the bag is named twice{also}; each bag counts once')
+        seen[key] = bag
+
+
 def topic_names(option: str, names: Iterable[str]) -> None:
     """Refuse any of ``names`` that is not a ROS topic name (rclpy's rules; a relative name is
     checked as it resolves in the root namespace)."""

@@ -13,6 +13,7 @@ from vib_smoother_ros.bags.io import check_output, staged
 from vib_smoother_ros.cli.common import (
     CliError,
     add_output_arguments,
+    distinct_bags,
     distinct_outputs,
     json_text,
     plot_file,
@@ -56,6 +57,7 @@ def run_identify(args: argparse.Namespace) -> None:
     topic, _, joint = args.swing_topic.partition(':')
     if not topic.startswith('/'):
         raise CliError(f'--swing-topic must be an absolute topic, got {args.swing_topic!r}')
+    distinct_bags(args.bags)
     distinct_outputs(output=args.output, plot=args.plot)
     plot_file(args.plot, overwrite=args.overwrite, inputs=args.bags)
     if args.output:  # checked before the work, written after it

@@ -27,6 +27,7 @@ from vib_smoother_ros.cli.common import (
     CliError,
     add_output_arguments,
     add_params_argument,
+    distinct_bags,
     progress_bar,
 )
 from vib_smoother_ros.engine.config import ConfigError
@@ -75,6 +76,9 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[Value]]]:
             raise CliError(f'--grid takes NAME=V1,V2,..., got {item!r}')
         if name in (n for n, _ in grid):
             raise CliError(f'--grid names {name} twice')
+        if any(not v.strip() for v in values.split(',')):
+            raise CliError(f'--grid {item!r}: an empty value (V1,V2,...: one value between '
+                           'each two commas)')
         try:
             parsed = [yaml.safe_load(v.strip()) for v in values.split(',')]
         except yaml.YAMLError as err:
@@ -113,6 +117,7 @@ def run_sweep(args: argparse.Namespace) -> None:
     names = [n for n, _ in grid]
     skipped: list[Path] = []
     bags = bags_under(args.bags, skipped)
+    distinct_bags(bags)
     for path in skipped:
         print(f'vib-smoother sweep: warning: {path}: not a bag, skipped', file=sys.stderr)
     todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant)
