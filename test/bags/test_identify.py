@@ -18,6 +18,7 @@ from vib_smoother_ros.engine.settings import smoother_from_files
 from vib_smoother_ros.plants.base import modes
 from vib_smoother_ros.plants.registry import PLANT_NAMES, make_plant
 from vib_smoother_ros.shaping.tuning import pendulum_hz
+from vib_smoother_ros.types import NS_PER_S
 
 WIND = {'wind_force_x_n': 20.0, 'gust_force_n': 2.0}  # light wind: 0.04 m/s^2 on the load
 # plant: (hidden parameters, recorded cable lengths or None, axis, speed, swing noise, rate)
@@ -243,6 +244,26 @@ def test_a_command_topic_of_another_type_is_refused(crane_bag):
     p = cli('identify', bag, '--command-topic', '/joint_states')
     assert p.returncode == 2
     assert p.stderr.count('\n') == 1, p.stderr
+
+
+def test_a_gap_longer_than_max_gap_is_refused(crane_bag, tmp_path):
+    """Review finding: identify had no --max-gap, and a message stamped 10^7 s late made the
+    rating's grid span it: killed for memory after a minute.  A 698 s pause is refused under the
+    default 600 s in one line, and read under --max-gap 800."""
+    from vib_smoother_ros.bags.io import iter_messages
+
+    bag, _ = crane_bag
+    end = max(m.stamp_ns for m in iter_messages(bag))
+    late = [(m.topic, m.msgtype, m.stamp_ns + 700 * NS_PER_S, m.data) for m in iter_messages(bag)
+            if m.stamp_ns > end - 2 * NS_PER_S]
+    paused = _bag(tmp_path / 'paused', [*((m.topic, m.msgtype, m.stamp_ns, m.data)
+                                          for m in iter_messages(bag)), *late])
+    p = cli('identify', paused)
+    assert p.returncode == 2
+    assert p.stderr.count('\n') == 1, p.stderr
+    assert 'a gap of 698' in p.stderr
+    assert 'give --max-gap' in p.stderr
+    assert cli('identify', paused, '--max-gap', '800').returncode == 0
 
 
 def test_a_bag_named_twice_is_refused(crane_bag, tmp_path):

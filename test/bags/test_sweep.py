@@ -277,3 +277,26 @@ def test_a_killed_worker_ends_the_sweep_with_one_line_not_a_hang(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith('[0] a worker ended unexpectedly (exit code -9')
 
+
+
+def test_max_gap_reaches_each_replay(corpus, tmp_path):
+    """Review finding: README lists --max-gap among the shared options, and sweep had none: a
+    corpus with a long pause could be replayed but not swept.  A 30 s pause in a bag passes
+    under the default (600 s) and is an error row under --max-gap 10."""
+    from vib_smoother_ros.bags.io import iter_messages, open_writer
+
+    paused = tmp_path / 'paused'
+    start = min(m.stamp_ns for m in iter_messages(corpus / 'one'))
+    with open_writer(paused) as w:
+        for m in iter_messages(corpus / 'one'):
+            late = m.stamp_ns - start > 4_000_000_000  # after the move
+            w.write(m.topic, m.msgtype, m.stamp_ns + (30_000_000_000 if late else 0), m.data)
+    args = ('sweep', paused, '--params', CONFIG, '--plant', 'bridge_crane', '--grid',
+            'shaper=zv', '--workers', '1', '--quiet')
+    for extra, error in (((), ''), (('--max-gap', '10'), 'give --max-gap to allow it')):
+        out = tmp_path / f'out{len(extra)}'
+        in_process(*args, *extra, '--output', out)
+        with (out / 'results.csv').open() as fh:
+            rows = list(csv.DictReader(fh))
+        assert rows[0]['error'].endswith(error)
+        assert bool(rows[0]['error']) == bool(error)

@@ -40,11 +40,11 @@ from scipy.linalg import expm
 from scipy.signal import lfilter
 
 from vib_smoother_ros import codec
-from vib_smoother_ros.bags.io import BagError, bag_topics, iter_messages
+from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages, within_gap
 from vib_smoother_ros.plants.metrics import move_metrics
 from vib_smoother_ros.shaping.modefit import fit_free_swing, fitted
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz
-from vib_smoother_ros.types import AXES, NS_PER_S, G
+from vib_smoother_ros.types import AXES, MAX_GAP_S, NS_PER_S, G
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
@@ -151,17 +151,22 @@ class _Signals:
 
 
 def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
-                 length_topic: str | None, command_topic: str | None, axis: str) -> _Signals:
+                 length_topic: str | None, command_topic: str | None, axis: str,
+                 max_gap_s: float = MAX_GAP_S) -> _Signals:
     """Stream one bag's swing, length, drive and operator commands into arrays.
 
     ``length_topic`` None reads ``/cable_length`` if the bag has it (a machine without a cable
-    has none); a named one must be there.
+    has none); a named one must be there.  A gap between messages longer than ``max_gap_s``
+    [s] is refused (the rating's grid spans the recording: a wild stamp 10^7 s on asked for
+    gigabytes).
 
     Raises
     ------
     IdentifyError
         When the swing topic is missing, of an unsupported type, or lacks the joint; when a named
         length or command topic is missing, or the length topic is not std_msgs/Float64.
+    BagError
+        For a gap longer than ``max_gap_s``.
     """
     topics = bag_topics(bag)
     if length_topic is None:
@@ -205,7 +210,7 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
         if topic in topics:
             sinks.setdefault(topic, []).append((times, values, decode))
     t0: int | None = None
-    for m in iter_messages(bag, list(sinks)):
+    for m in within_gap(bag, iter_messages(bag, list(sinks)), max_gap_s, [bag_span(bag)[0]]):
         t0 = m.stamp_ns if t0 is None else t0
         t = (m.stamp_ns - t0) / NS_PER_S
         try:
@@ -283,7 +288,8 @@ def free_segments(t_command: FloatArray, command: FloatArray, t_end: float
 def identify(bags: Sequence[str | Path], *, swing_topic: str = '/joint_states',
              swing_joint: str | None = None, length_topic: str | None = None,
              command_topic: str | None = None, axis: str = 'linear.x',
-             progress: Callable[[float], None] | None = None) -> Identification:
+             max_gap_s: float = MAX_GAP_S, progress: Callable[[float], None] | None = None
+             ) -> Identification:
     """Identify the swing of one axis from the bags (module docstring).
 
     Raises
@@ -298,7 +304,8 @@ def identify(bags: Sequence[str | Path], *, swing_topic: str = '/joint_states',
     signals = []
     for k, bag in enumerate(bags):
         sig = read_signals(bag, swing_topic=swing_topic, swing_joint=swing_joint,
-                           length_topic=length_topic, command_topic=command_topic, axis=axis)
+                           length_topic=length_topic, command_topic=command_topic, axis=axis,
+                           max_gap_s=max_gap_s)
         signals.append((str(bag), sig))
         segments += _bag_segments(str(bag), sig, traces)
         if progress is not None:

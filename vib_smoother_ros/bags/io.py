@@ -58,6 +58,7 @@ from vib_smoother_ros.bags.mcap_records import (
     BagFileWriter,
     read_string,
 )
+from vib_smoother_ros.types import NS_PER_S
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterable, Iterator
@@ -240,6 +241,20 @@ def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]]
                 raise _one_line(path, err, 'damaged bag') from None
             msgs.sort(key=lambda r: r.stamp_ns)
             yield from msgs
+
+
+def within_gap(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, last: list[int]
+               ) -> Iterator[RawMessage]:
+    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp) from
+    ``last[0]`` (the bag's declared start) on; ``last[0]`` then follows the latest stamp read
+    (the end the messages, not the metadata, give)."""
+    for m in msgs:
+        if m.stamp_ns - last[0] > max_gap_s * NS_PER_S:
+            raise BagError(f'{bag}: a gap of {(m.stamp_ns - last[0]) / NS_PER_S:.6g} s before '
+                           f'the {m.topic} message at {m.stamp_ns} ns; give --max-gap to allow '
+                           'it')
+        last[0] = max(last[0], m.stamp_ns)
+        yield m
 
 
 def bag_span(path: str | Path) -> tuple[int, int, int]:

@@ -18,7 +18,14 @@ from os import PathLike
 from typing import TYPE_CHECKING
 
 from vib_smoother_ros import codec, messages
-from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages, open_writer
+from vib_smoother_ros.bags.io import (
+    BagError,
+    bag_span,
+    bag_topics,
+    iter_messages,
+    open_writer,
+    within_gap,
+)
 from vib_smoother_ros.engine.driver import Driver, offline_end_ns, run_offline
 from vib_smoother_ros.engine.settings import smoother_from_files
 from vib_smoother_ros.plants.registry import make_plant, plant_def
@@ -45,20 +52,6 @@ class ReplaySummary:
     refused_commands: int
     refused_lengths: int
     warnings: tuple[str, ...]
-
-
-def _guarded(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, last: list[int]
-             ) -> Iterator[RawMessage]:
-    """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp) from
-    ``last[0]`` (the bag's declared start) on; ``last[0]`` then follows the latest stamp read
-    (the end the messages, not the metadata, give)."""
-    for m in msgs:
-        if m.stamp_ns - last[0] > max_gap_s * NS_PER_S:
-            raise BagError(f'{bag}: a gap of {(m.stamp_ns - last[0]) / NS_PER_S:.6g} s before '
-                           f'the {m.topic} message at {m.stamp_ns} ns; give --max-gap to allow '
-                           'it')
-        last[0] = max(last[0], m.stamp_ns)
-        yield m
 
 
 def _first_length(bag: str | Path, lo: float, hi: float) -> float | None:
@@ -139,7 +132,7 @@ def replay(in_bag: str | Path, params: str | Path | Sequence[str | Path], out_ba
 
         copied = {f'/{t}' for t in messages.INPUTS} - ({'/joint_states'} if plant else set())
         last = [start]
-        raw = _copying(w, _guarded(in_bag, iter_messages(in_bag), max_gap_s, last), copied)
+        raw = _copying(w, within_gap(in_bag, iter_messages(in_bag), max_gap_s, last), copied)
         events = messages.input_events(raw, stamped=stamped, feedback=settings.feedback(),
                                        swing_joint=settings.swing_joint
                                        if config.tuning == 'measured' else None,

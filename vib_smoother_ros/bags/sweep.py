@@ -30,6 +30,7 @@ from vib_smoother_ros.engine.config import ConfigError
 from vib_smoother_ros.params import ParamError
 from vib_smoother_ros.params_file import ParamsFileError
 from vib_smoother_ros.plants.simulate import DivergenceError
+from vib_smoother_ros.types import MAX_GAP_S
 
 if TYPE_CHECKING:
     import multiprocessing.process
@@ -66,6 +67,7 @@ class Job:
     combo: tuple[tuple[str, Value], ...]
     params_files: tuple[str, ...]
     plant: str | None
+    max_gap_s: float = MAX_GAP_S
 
 
 def _is_bag(path: Path) -> bool:
@@ -98,12 +100,14 @@ def bags_under(paths: Iterable[str | Path], skipped: list[Path] | None = None) -
 
 
 def jobs(bags: Sequence[Path], grid: Sequence[tuple[str, Sequence[Value]]],
-         params_files: tuple[str, ...], plant: str | None) -> list[Job]:
-    """Every bag under every combination, bags outermost, the grid in the order given."""
+         params_files: tuple[str, ...], plant: str | None, max_gap_s: float = MAX_GAP_S
+         ) -> list[Job]:
+    """Every bag under every combination, bags outermost, the grid in the order given; each
+    replay refuses a gap between messages longer than ``max_gap_s`` [s]."""
     names = [n for n, _ in grid]
     combos = [tuple(zip(names, values, strict=True))
               for values in itertools.product(*(v for _, v in grid))]
-    return [Job(i, str(b), c, params_files, plant)
+    return [Job(i, str(b), c, params_files, plant, max_gap_s)
             for i, (b, c) in enumerate(itertools.product(bags, combos))]
 
 
@@ -114,7 +118,7 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         out = Path(tmp) / 'run'
         try:
             replay(job.bag, job.params_files, out, plant_model=job.plant,
-                   overrides=dict(job.combo))
+                   overrides=dict(job.combo), max_gap_s=job.max_gap_s)
             moves = report(out).summary['runs']['/']['moves']
         except RUN_ERRORS as err:  # (the scratch bag is named as what it is: the replayed bag)
             why = str(err).splitlines()[0].replace(str(out), f'{job.bag} (replayed)')

@@ -12,10 +12,12 @@ import yaml
 from vib_smoother_ros.bags.io import check_output, staged
 from vib_smoother_ros.cli.common import (
     CliError,
+    add_max_gap_argument,
     add_output_arguments,
     distinct_bags,
     distinct_outputs,
     json_text,
+    max_gap_s,
     plot_file,
     progress_bar,
     write_plot,
@@ -45,6 +47,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--output', metavar='PARAMS.yaml', help='write the smoother: params section')
     p.add_argument('--plot', metavar='FILE.png', help='segment fits and the frequency law')
+    add_max_gap_argument(p, 'messages')
     add_output_arguments(p)
     p.set_defaults(func=run_identify)
 
@@ -58,6 +61,7 @@ def run_identify(args: argparse.Namespace) -> None:
     if not topic.startswith('/'):
         raise CliError(f'--swing-topic must be an absolute topic, got {args.swing_topic!r}')
     distinct_bags(args.bags)
+    gap = max_gap_s(args)
     distinct_outputs(output=args.output, plot=args.plot)
     plot_file(args.plot, overwrite=args.overwrite, inputs=args.bags)
     if args.output:  # checked before the work, written after it
@@ -66,7 +70,7 @@ def run_identify(args: argparse.Namespace) -> None:
     with progress_bar(args, 'identify') as bar:
         ident = identify(args.bags, swing_topic=topic, swing_joint=joint or None,
                          length_topic=args.length_topic, command_topic=args.command_topic,
-                         axis=args.axis, progress=bar)
+                         axis=args.axis, max_gap_s=gap, progress=bar)
     with ExitStack() as outputs_done:  # both outputs, or neither (a failed plot keeps none)
         if args.output:
             tmp = outputs_done.enter_context(staged(args.output, overwrite=args.overwrite,

@@ -25,9 +25,11 @@ from vib_smoother_ros.bags.sweep import (
 from vib_smoother_ros.cli import interrupt_status
 from vib_smoother_ros.cli.common import (
     CliError,
+    add_max_gap_argument,
     add_output_arguments,
     add_params_argument,
     distinct_bags,
+    max_gap_s,
     progress_bar,
 )
 from vib_smoother_ros.engine.config import ConfigError
@@ -62,6 +64,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--output', required=True, metavar='DIR',
                    help='folder for results.csv, results.json (and pareto.png)')
     p.add_argument('--plot', action='store_true', help='also write DIR/pareto.png')
+    add_max_gap_argument(p, 'messages')
     add_output_arguments(p)
     p.set_defaults(func=run_sweep)
 
@@ -120,7 +123,7 @@ def run_sweep(args: argparse.Namespace) -> None:
     distinct_bags(bags)
     for path in skipped:
         print(f'vib-smoother sweep: warning: {path}: not a bag, skipped', file=sys.stderr)
-    todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant)
+    todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant, max_gap_s(args))
     smoother_from_files(args.params)  # the files' own errors name the file
     for combo in {j.combo for j in todo}:  # bad names or values fail here, not in a worker
         try:
