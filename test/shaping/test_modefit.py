@@ -38,3 +38,16 @@ def test_no_decay_is_reported_where_there_is_none():
     assert fit is not None
     assert 'decay_per_s' not in fit
     assert fit['frequency_hz'] == pytest.approx(0.2, rel=1e-3)
+
+
+@pytest.mark.parametrize('amplitude', [1.0, 1e-6, 1e-10])
+def test_the_fit_does_not_depend_on_the_swings_scale(amplitude):
+    """Review finding: on the 2e-10 rad a shaper left after a replay, identify reported damping
+    0.0100 for an undamped plant: the solver's absolute tolerances stopped it at its first guess.
+    The same record at any scale gives the same frequency and damping."""
+    t, y = record(0.2229, 0.0005, noise=0.0)
+    fit = fit_free_swing(t, 0.3 + amplitude * y)
+    assert fit is not None
+    assert fit['damping_ratio'] == pytest.approx(0.0005, abs=2e-5)
+    assert fit['frequency_hz'] == pytest.approx(0.2229, rel=1e-5)
+    assert fit['amplitude'] == pytest.approx(0.08 * amplitude, rel=1e-3)

@@ -51,7 +51,24 @@ def fit_modes(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]]
 
     Returns (sigma, omega_d) per mode then the decays, their standard deviations, the linear
     coefficients in :func:`basis` order, theirs, and the residual rms.
+
+    The search runs on the signal less its mean over its standard deviation: the solver's
+    tolerances are absolute, and on a swing of 1e-10 rad (what a good shaper leaves) it stopped
+    at the first guess (damping 0.01).  Frequencies and decays do not depend on the scale; the
+    coefficients and the rms are scaled back.
     """
+    offset = float(np.mean(y))
+    scale = float(np.std(y)) or 1.0
+    p, sd, coef, coef_sd, rms = _fit_unit(t, (y - offset) / scale, guess, decays)
+    coef = coef * scale
+    coef[0] += offset
+    return p, sd, coef, coef_sd * scale, rms * scale
+
+
+def _fit_unit(t: FloatArray, y: FloatArray, guess: Sequence[tuple[float, float]],
+              decays: Sequence[float]
+              ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, float]:
+    """:func:`fit_modes` on a signal of unit spread."""
     n = 2 * len(guess)
     p0 = np.r_[np.ravel(guess), decays]
 
