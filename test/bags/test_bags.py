@@ -474,6 +474,29 @@ def test_an_output_that_cannot_be_renamed_leaves_the_old_one(tmp_path, monkeypat
         assert kept[0].read_text() == 'old'
 
 
+def test_parent_folders_made_for_an_output_go_when_no_output_comes(tmp_path):
+    """Missing parent folders are made; a run that fails (or is interrupted) left them behind,
+    empty.  Now they go, and a folder someone else wrote into meanwhile stays."""
+    from vib_smoother_ros.bags.io import staged
+    out = tmp_path / 'new' / 'deep' / 'out.csv'
+
+    def fail_with(error, meanwhile=None):
+        with staged(out) as built:
+            built.write_text('half')
+            if meanwhile is not None:
+                meanwhile.write_text('precious')
+            raise error
+    with pytest.raises(KeyboardInterrupt):
+        fail_with(KeyboardInterrupt)
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(RuntimeError):
+        fail_with(RuntimeError, meanwhile=tmp_path / 'new' / 'notes.txt')
+    assert sorted(p.name for p in (tmp_path / 'new').iterdir()) == ['notes.txt']
+    with staged(out) as built:
+        built.write_text('done')
+    assert out.read_text() == 'done'
+
+
 @pytest.mark.parametrize('overwrite', [False, True])
 def test_an_output_that_appears_during_the_work_is_checked_again(tmp_path, overwrite):
     """Data safety: a file that appears at the output path while the output is built is

@@ -344,9 +344,12 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
     ``path`` is left as it was.  The staging folder is only ever one this call created; should
     the old output fail to move back into place, the folder is kept, since it then holds it.
     What stands at ``path`` when the block completes is checked again (it may have appeared
-    during the work), so only what the rules allow is ever replaced.
+    during the work), so only what the rules allow is ever replaced.  Missing parent folders
+    are made (as ``ros2 bag record -o`` does) and, when no output comes, removed again if still
+    empty.
     """
     out = check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
+    made = [p for p in out.parents if not p.exists()]  # innermost first
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = out.with_name(f'.{out.name}.partial-{os.getpid()}')
     stage.mkdir()
@@ -368,6 +371,10 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
         stranded = (stage / '.old').exists() and not out.exists()  # the old output, unrestored
         if not stranded:
             shutil.rmtree(stage, ignore_errors=True)
+        if not out.exists():
+            for folder in made:
+                with suppress(OSError):  # not empty: someone else's by now
+                    folder.rmdir()
 
 
 @contextmanager
