@@ -714,6 +714,10 @@ def _option_help(command, option):
     ('move', '--max-acceleration', '1e-06 to 1000', '1001'),
     ('filter', '--max-velocity', '0 to 100', '101'),
     ('filter', '--max-acceleration', '1e-06 to 1000', '0'),
+    ('filter', '--max-gap', 'above 0, at most 86400', '0'),
+    ('sweep', '--workers', 'at least 1', '0'),
+    ('play', '--rate', 'above 0', '0'),
+    ('view', '--port', '0 to 65535', '70000'),
 ])
 def test_help_gives_the_range_an_option_is_refused_outside(tmp_path, command, option, bounds,
                                                            outside):
@@ -729,7 +733,15 @@ def test_help_gives_the_range_an_option_is_refused_outside(tmp_path, command, op
                      '--max-velocity', '1', '--max-acceleration', '1', '--output',
                      tmp_path / 'm.csv'),
             'filter': ('filter', 'zv', '--frequency', '1', '--input', src, '--output',
-                       tmp_path / 'f.csv')}[command]
+                       tmp_path / 'f.csv')}.get(command)
+    if base is None:  # the commands that run ROS or many replays: only the refusal, no control
+        args = (command, *{'sweep': (ROOT / 'bags' / 'inching', '--params',
+                                     ROOT / 'config' / 'bridge_crane.yaml', '--grid',
+                                     'shaper=zv', '--output', tmp_path / 'sw'),
+                           'play': (ROOT / 'bags' / 'inching',), 'view': ()}[command],
+                option, outside)
+        one_line_error(run(*args, check=False))
+        return
     args = list(base)
     if option in args:
         args[args.index(option) + 1] = outside

@@ -53,6 +53,10 @@ def read(path: str | Path) -> Sections:
         data = yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise ParamsFileError(f'{path}: no such params file') from None
+    except yaml.MarkedYAMLError as err:  # the line and the problem, not only the context
+        mark = err.problem_mark
+        where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''
+        raise ParamsFileError(f'{path}: {where}{err.problem or err.context}') from None
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise ParamsFileError(f'{path}: {err}'.splitlines()[0]) from None
     if data is None:

@@ -79,6 +79,31 @@ def test_replay_every_fixture_deterministically(bag, tmp_path):
         assert m['peak_swing_rad'] >= m['residual_swing_rad']
 
 
+def test_the_report_table_has_every_figure_with_units_in_line(tmp_path):
+    """Review finding: README promises peak acceleration and jerk with units, and the table had
+    no jerk and no units for coast, travel and acceleration; a '-' (not settled) shifted the rest
+    of its row left.  Every heading has its unit, and every value ends under its heading's end."""
+    import re
+
+    from vib_smoother_ros.bags.report import format_report
+    out = tmp_path / 'fs'
+    replay(ROOT / 'bags' / 'full_speed', ROOT / 'config' / 'bridge_crane.yaml', out,
+           plant_model='bridge_crane')
+    rep = report(out)
+    for settled in (True, False):
+        if not settled:
+            rep.summary['runs']['/']['moves'][0]['settle_s'] = None
+        lines = format_report(rep).splitlines()
+        k = next(i for i, line in enumerate(lines) if line.strip().startswith('move'))
+        heads = [(m.group(), m.end()) for m in re.finditer(r'\S+(?: \S+)*', lines[k])]
+        assert [h for h, _ in heads] == [
+            'move', 'start[s]', 'residual[rad]', 'peak[rad]', 'settle[s]', 'delay[s]', 'coast[d]',
+            'travel[d]', 'peak acc[d/s^2]', 'peak jerk[d/s^3]', 'reduction']
+        ends = [m.end() for m in re.finditer(r'\S+', lines[k + 1])]
+        assert ends == [end for _, end in heads][:-1] + ends[-1:], lines[k:k + 2]
+        assert lines[k + 1].split()[4] == ('0.00' if settled else '-')
+
+
 def test_replay_keeps_the_swing_small_and_report_plots(tmp_path, monkeypatch):
     """full_speed through the bridge crane: residual swing below 1 mrad; the plot is written."""
     out = tmp_path / 'fs'
@@ -364,6 +389,21 @@ def test_malformed_params_files_are_one_line_errors(tmp_path, content):
     assert 'Traceback' not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert str(params) in proc.stderr
+
+
+@pytest.mark.parametrize(('content', 'where'), [
+    ('smoother:\n  ros__parameters:\n    shaper: [zv\n    rate_hz: 100\n',
+     "line 4, column 12: expected ',' or ']', but got ':'"),
+    ('a: b: c\n', 'line 1, column 5: mapping values are not allowed here')])
+def test_bad_yaml_names_its_line_and_the_problem(tmp_path, content, where):
+    """Review finding: bad YAML gave only the parser's context ('while parsing a flow
+    sequence'), neither the line nor the problem, where README promises both."""
+    params = tmp_path / 'p.yaml'
+    params.write_text(content)
+    proc = cli('replay', str(ROOT / 'bags' / 'inching'), '--params', str(params), '--output',
+               str(tmp_path / 'out'))
+    assert proc.returncode == 2
+    assert proc.stderr == f'vib-smoother replay: error: {params}: {where}\n'
 
 
 @pytest.mark.parametrize(('content', 'sections'), [('', 'none'),

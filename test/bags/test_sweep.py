@@ -89,11 +89,11 @@ def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word)
     assert not (tmp_path / 'out').exists()
 
 
-@pytest.mark.parametrize('twice', [('one', 'one'), ('.', 'one')], ids=['named-twice',
-                                                                     'and-its-folder'])
+@pytest.mark.parametrize('twice', [('one', 'one'), ('.', 'one'), ('one', 'one/one.mcap')],
+                         ids=['named-twice', 'and-its-folder', 'and-its-mcap'])
 def test_a_bag_named_twice_is_refused(corpus, tmp_path, twice):
-    """Review finding: a bag named twice, or once and once by its folder, ran twice and wrote
-    its rows twice.  One line, exit 2, nothing written."""
+    """Review finding: a bag named twice, once by the folder of bags it is in, or once by its
+    own MCAP file, ran twice and wrote its rows twice.  One line, exit 2, nothing written."""
     proc = in_process('sweep', *(corpus / n for n in twice), '--params', CONFIG, '--grid',
                       'shaper=zv', '--output', tmp_path / 'out')
     assert proc.returncode == 2

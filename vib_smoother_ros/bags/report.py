@@ -244,7 +244,8 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
     out: dict[str, Any] = {'bag': str(path), 'moves': moves.count,
                            'running_at_end_s': running, 'runs': {},
                            'units': {'swing': 'rad (m for a link or a tank)', 'time': 's',
-                                     'distance': 'm or rad', 'acceleration': 'unit/s^2'}}
+                                     'distance': 'm or rad', 'acceleration': 'unit/s^2',
+                                     'jerk': 'unit/s^3'}}
     for r in runs.values():
         entry: dict[str, Any] = {'moves': r.moves, 'swing_unit': r.swing_unit}
         if ref is not None and r is not ref:
@@ -256,28 +257,37 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
     return Report(out, list(runs.values()), operator, span)
 
 
-def _fmt(x: float, spec: str) -> str:
+def _fmt(x: float | None, spec: str) -> str:
+    """``x`` in ``spec`` (``'.2f'``), or ``-`` when it is None or NaN."""
     return '-' if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
 
 
+def _table_columns(unit: str) -> list[tuple[str, str, str]]:
+    """The columns of a run's table: heading (with its unit), summary key, number format."""
+    return [('start[s]', 'start_s', '.2f'), (f'residual[{unit}]', 'residual_swing_rad', '.4f'),
+            (f'peak[{unit}]', 'peak_swing_rad', '.4f'), ('settle[s]', 'settle_s', '.2f'),
+            ('delay[s]', 'delay_s', '.2f'), ('coast[d]', 'stop_distance_m', '.2f'),
+            ('travel[d]', 'distance_m', '.2f'), ('peak acc[d/s^2]', 'peak_acceleration', '.3f'),
+            ('peak jerk[d/s^3]', 'peak_jerk', '.3f')]
+
+
 def format_report(rep: Report) -> str:
-    """A readable table per run, units in the headings."""
+    """A readable table per run, units in the headings, each value right-aligned under its
+    heading."""
     s = rep.summary
     lines = [f'{s["bag"]}: {s["moves"]} move(s)']
     for name, entry in s['runs'].items():
-        u = entry['swing_unit']
+        columns = _table_columns(entry['swing_unit'])
         lines.append(f'  run {name}:')
-        lines.append(f'    move  start[s]  residual[{u}]  peak[{u}]  settle[s]  delay[s]  '
-                     'coast  travel  peak acc  reduction')
+        lines.append('    move  ' + '  '.join(h for h, _, _ in columns) + '  reduction')
         reds = entry.get('reduction', [])
         for i, m in enumerate(entry['moves']):
-            red = f'{100 * reds[i]:6.1f} %' if i < len(reds) else '     -'
-            lines.append(f'    {i + 1:4d}  {m["start_s"]:8.2f}  {_fmt(m["residual_swing_rad"], "11.4f")}'
-                         f'  {_fmt(m["peak_swing_rad"], "8.4f")}  {_fmt(m["settle_s"], "9.2f")}  '
-                         f'{m["delay_s"]:8.2f}  {m["stop_distance_m"]:5.2f}  '
-                         f'{m["distance_m"]:6.2f}  {m["peak_acceleration"]:8.3f}  {red}')
-    lines.append('  (coast: travel after the operator released [m or rad]; travel: of the move; '
-                 'settle "-": not settled within the window)')
+            red = f'{100 * reds[i]:.1f} %' if i < len(reds) else '-'
+            cells = [_fmt(m[key], spec).rjust(len(h)) for h, key, spec in columns]
+            lines.append(f'    {i + 1:4d}  ' + '  '.join(cells) + f'  {red:>9}')
+    lines.append('  (d: m, or rad for a turning axis; coast: travel after the operator released; '
+                 'travel: of the move; peak acc and jerk: of the drive command; settle "-": not '
+                 'settled within the window)')
     if s['running_at_end_s'] is not None:
         lines.append(f'  (a move from {s["running_at_end_s"]:.2f} s was still running when the bag '
                      'ended: not reported)')

@@ -49,7 +49,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                        'record. Playing starts once every played topic has a listener and every '
                        'recorded topic exists, or after a discovery timeout.')
     p.add_argument('bag')
-    p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (default 1)')
+    p.add_argument('--rate', type=float, default=1.0, metavar='X',
+                   help='playback speed factor, above 0 (default 1)')
     p.add_argument('--clock', action='store_true', help='publish /clock from the bag times')
     p.add_argument('--record', metavar='OUT_BAG', help='record topics to this bag')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',

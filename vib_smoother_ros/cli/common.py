@@ -156,8 +156,8 @@ stamp make the run endless (and its end overflowed the tick count)."""
 def add_max_gap_argument(p: argparse.ArgumentParser, between: str) -> None:
     """``--max-gap S``: the longest gap ``between`` inputs (default :data:`MAX_GAP_S`)."""
     p.add_argument('--max-gap', type=float, default=MAX_GAP_S, metavar='S',
-                   help=f'refuse a gap between {between} longer than this [s] (default '
-                   f'{MAX_GAP_S:g}, at most {MAX_GAP_LIMIT_S:g})')
+                   help=f'refuse a gap between {between} longer than this [s], above 0, at '
+                   f'most {MAX_GAP_LIMIT_S:g} (default {MAX_GAP_S:g})')
 
 
 def max_gap_s(args: argparse.Namespace) -> float:
@@ -203,11 +203,13 @@ def distinct_outputs(**outputs: str | None) -> None:
 
 
 def distinct_bags(bags: Iterable[str | Path]) -> None:
-    """Refuse a bag named twice (or once itself and once in its folder): it would count twice
-    in a fit, or run twice in a sweep."""
+    """Refuse a bag named twice (or once by its folder and once by its own MCAP file): it
+    would count twice in a fit, or run twice in a sweep."""
     seen: dict[Path, str | Path] = {}
     for bag in bags:
         key = Path(bag).resolve()
+        if key.is_file() and (key.parent / 'metadata.yaml').is_file():
+            key = key.parent  # a storage file of a rosbag2 folder: that bag
         if key in seen:
             also = '' if str(seen[key]) == str(bag) else f' (as {seen[key]})'
             raise CliError(f'{bag}: the bag is named twice{also}; each bag counts once')

@@ -43,7 +43,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    'has it)')
     p.add_argument('--command-topic', metavar='TOPIC',
                    help='drive command, Twist (default /cmd_vel_smoothed, else /cmd_vel)')
-    p.add_argument('--axis', default='linear.x', choices=AXES, help='the moving axis')
+    p.add_argument('--axis', default='linear.x', choices=AXES,
+                   help='the moving axis (default linear.x)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--output', metavar='PARAMS.yaml', help='write the smoother: params section')
     p.add_argument('--plot', metavar='FILE.png', help='segment fits and the frequency law')

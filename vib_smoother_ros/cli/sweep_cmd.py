@@ -56,8 +56,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--grid', action='append', required=True, metavar='NAME=V1,V2,...',
                    help='a smoother parameter and its values (repeat for more names)')
     p.add_argument('--workers', type=int, default=os.cpu_count() or 1, metavar='N',
-                   help='processes on this machine, or Dask workers with --dask local '
-                   '(default: the CPU count)')
+                   help='processes on this machine, or Dask workers with --dask local, at '
+                   'least 1 (default: the CPU count)')
     p.add_argument('--dask', metavar='ADDRESS|local',
                    help='run on a Dask cluster: a scheduler address, or local for a '
                    'LocalCluster (needs the optional dask[distributed] extra)')

@@ -18,7 +18,7 @@ def register(sub: Any) -> None:
                        'protocol (foxglove-sdk) until Ctrl-C; connect the Foxglove app to '
                        'ws://localhost:PORT and open the package layout.')
     p.add_argument('--port', type=int, default=DEFAULT_PORT,
-                   help=f'WebSocket port (default {DEFAULT_PORT}; 0 picks a free one)')
+                   help=f'WebSocket port, 0 to 65535 (default {DEFAULT_PORT}; 0 picks a free one)')
     p.add_argument('--host', default='127.0.0.1',
                    help='address to listen on (default 127.0.0.1: this machine only)')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
