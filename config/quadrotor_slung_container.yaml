@@ -119,7 +119,7 @@ plant:
     hinge_offset_m: 0.0
     # rectangular, or cylindrical (tank_length_m is then the diameter) (rectangular|cylindrical)
     tank_shape: "rectangular"
-    # container extent along linear.x [m] [0.01, 100.0]
+    # container extent along linear.x [m] [0.01, 10.0]
     tank_length_m: 0.1
     # still liquid depth [m] [0.001, 100.0]
     liquid_depth_m: 0.05

@@ -63,7 +63,7 @@ def four_bar_omega(span, attach, length, mass, inertia):
 def test_trapezoid_sway_matches_the_four_bar_linkage(span):
     """Trolleys closer or wider than the bar's attachments: the planar sway frequency moves
     off sqrt(g/l) exactly as the linkage's geometry says."""
-    plant = make_plant('dual_crane', {'trolley_span_m': span, 'planar': True})
+    plant = make_plant('dual_crane', {'trolley_span_m': span, 'planar': True, 'min_cable_m': 2.5})
     p = plant.p
     ref = four_bar_omega(span, p.attach_m, p.cable_length_m, p.bar_mass_kg, p.inertia_kgm2)
     assert abs(ref / math.sqrt(G / p.cable_length_m) - 1.0) > 0.003  # it really moves
@@ -73,7 +73,8 @@ def test_trapezoid_sway_matches_the_four_bar_linkage(span):
 def test_rk4_matches_solve_ivp_and_energy_is_kept():
     """A diagonal move while hoisting: RK4 against DOP853; the cables and the bar's unit
     direction stay on their constraints; undamped free swing keeps its energy to 1e-6."""
-    plant = make_plant('dual_crane', {'trolley_span_m': 5.0, 'drive_mismatch': 0.3})
+    plant = make_plant('dual_crane', {'trolley_span_m': 5.0, 'drive_mismatch': 0.3,
+                                      'min_cable_m': 1.0})
     rate = 50.0
     cmd = np.zeros((500, 6))
     cmd[:150, 0] = 1.0
@@ -90,7 +91,8 @@ def test_rk4_matches_solve_ivp_and_energy_is_kept():
     assert end[8] == pytest.approx(5.0 - 0.3 * 2.0, abs=0.02)  # hoisted 0.6 m
     x0 = tr.x[300]  # the drives at rest for 2 s, the bar swinging free
     assert np.abs(x0[[4, 5, 6, 7, 9]]).max() < 1e-9
-    rest = make_plant('dual_crane', {'trolley_span_m': 5.0, 'cable_length_m': float(x0[8])})
+    rest = make_plant('dual_crane', {'trolley_span_m': 5.0, 'cable_length_m': float(x0[8]),
+                                     'min_cable_m': 1.0})
     e0, xe = plant.energy(x0), x0
     for k in range(3000):
         xe = step(plant, k * 0.01, xe, np.zeros(6), 0.01)

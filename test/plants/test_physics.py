@@ -81,7 +81,8 @@ def test_step_through_acts_on_each_command_from_its_arrival():
 
 GUST = {'gust_force_n': 80.0, 'gust_period_s': 1.3, 'damping_per_s': 0.05}
 MOVING = {'bridge_crane': GUST, 'double_pendulum': GUST, 'tower_crane': GUST,
-          'dual_crane': {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05},
+          'dual_crane': {'trolley_span_m': 6.0, 'drive_mismatch': 0.2, 'damping_per_s': 0.05,
+                         'min_cable_m': 1.5},
           'quadrotor_slung_container': {'slosh_damping_ratio': 0.05},
           'flexible_link': {'link_model': 'coupled_duffing'},
           'sloshing_tank': {'planar': False, 'slosh_model': 'duffing'}}
@@ -394,6 +395,68 @@ def test_fast_loops_get_substeps_short_enough_for_rk4(name, values):
     tr, err = dop853_error(plant, cmd, rate, state)
     assert np.isfinite(tr.x).all()
     assert err < 1e-6 * max(1.0, float(np.abs(tr.x).max()))
+
+
+@pytest.mark.parametrize(('name', 'values'), [
+    ('pendulum_sloshing', {'tank_length_m': 100.0, 'liquid_depth_m': 0.001}),
+    ('double_pendulum', {'hook_mass_kg': 0.001, 'payload_mass_kg': 1e6, 'rigging_length_m': 0.01}),
+], ids=['shallow-100m-tank-on-a-cable', '1g-hook-under-1000t'])
+def test_a_plant_too_stiff_to_simulate_is_refused(name, values):
+    """Review finding: in range one by one, these make a mode of 10^5-10^6/s, and the substep
+    followed it down to 10^-7 s: two minutes or more for 20 s, uninterruptible within a tick (a
+    timeout's SIGTERM went unseen for 500 s in one case).  Refused, naming the mode."""
+    with pytest.raises(ValueError, match=r'give a mode of .* below the 2e-06 s'):
+        make_plant(name, values)
+
+
+def test_no_parameter_alone_at_an_end_of_its_range_is_too_stiff():
+    """Each parameter at either end of its range, the others at their defaults, builds a plant,
+    or is refused by a consistency check of its plant (the thrust, the hinge), never by the
+    substep floor: the ranges and the floor agree (the hung container's tank went to 100 m:
+    1.3e-6 s; now 10 m)."""
+    from vib_smoother_ros.params import ParamError, specs_of
+
+    built, refused = 0, []
+    for entry in PLANTS:
+        for spec in specs_of(entry.params):
+            if spec.lo is None or isinstance(spec.default, bool | str | tuple):
+                continue
+            for value in (spec.lo, spec.hi):
+                try:
+                    make_plant(entry.name, {spec.name: value})
+                    built += 1
+                except ParamError as err:
+                    refused.append(str(err))
+    assert [r for r in refused if 'substeps' in r] == []
+    assert built > 200  # (222: every plant and parameter is there)
+
+
+@pytest.mark.parametrize(('name', 'values'), [
+    ('quadrotor_slung_load', {'vehicle_mass_kg': 10.0}),
+    ('helicopter_slung_load', {'load_mass_kg': 5000.0}),
+    ('quadrotor_slung_container', {'liquid_mass_kg': 100.0})])
+def test_a_thrust_that_cannot_hold_the_weight_is_refused(name, values):
+    """Review finding: a 10 kg quadrotor on 60 N of thrust started 'in hover' and fell to
+    z = -787 m in 20 s, reported as a swing of 0.12 rad.  Refused; the defaults hover."""
+    with pytest.raises(ValueError, match='cannot hold the weight'):
+        make_plant(name, values)
+    plant = make_plant(name)
+    tr = simulate(plant, np.zeros((200, 6)), 20.0)
+    z = plant.state_labels.index('z')
+    assert abs(tr.x[-1, z] - tr.x[0, z]) < 1e-6
+
+
+def test_the_dual_cranes_stop_lies_below_the_cables_reach():
+    """Review finding: trolleys 6 m apart over a 4 m bar need 1 m of cable to reach it, and the
+    hoist stopped at 0.5 m: hoisting into it ended in a ZeroDivisionError traceback at 0.98 m.
+    Refused; with the stop above the reach, the hoist stops there."""
+    with pytest.raises(ValueError, match=r'min_cable_m \(0\.5 m\) must be longer than'):
+        make_plant('dual_crane', {'trolley_span_m': 6.0})
+    plant = make_plant('dual_crane', {'trolley_span_m': 6.0, 'min_cable_m': 1.2})
+    cmd = np.zeros((1000, 6))
+    cmd[:800, 2] = 0.6
+    tr = simulate(plant, cmd, 50.0)
+    assert plant.cable_length(tr.x[-1]) == pytest.approx(1.2, abs=1e-3)
 
 
 @pytest.mark.parametrize('name', ['bridge_crane', 'double_pendulum', 'tower_crane', 'dual_crane'])

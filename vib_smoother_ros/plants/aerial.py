@@ -78,6 +78,21 @@ class VehicleParams:
     def __post_init__(self) -> None:
         check(self)
 
+    def check_hover(self, carried_kg: float) -> None:
+        """Refuse a thrust limit that cannot hold the vehicle and ``carried_kg`` [kg] up: the
+        model starts in hover, and it fell (a 10 kg quadrotor to z = -787 m in 20 s, reported
+        as a swing).
+
+        Raises
+        ------
+        ValueError
+            If ``max_thrust_n`` is at or below the weight.
+        """
+        weight = (self.vehicle_mass_kg + carried_kg) * G
+        if self.max_thrust_n <= weight:
+            raise ValueError(f'max_thrust_n ({self.max_thrust_n:g} N) cannot hold the weight of '
+                             f'vehicle and load ({weight:.6g} N): the vehicle would fall')
+
     @property
     def loops(self) -> FlightLoops:
         """The constants of the vehicle's loops (:func:`~.kernels.flight_loop`)."""
@@ -93,6 +108,10 @@ class QuadrotorParams(VehicleParams):
     cable_length_m: float = param(1.0, 'cable length, vehicle centre of mass to load [m]',
                                   lo=0.01, hi=200.0)
     planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
+
+    def __post_init__(self) -> None:
+        super(QuadrotorParams, self).__post_init__()
+        self.check_hover(self.load_mass_kg)
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +184,7 @@ class QuadrotorSlungLoad(Compiled):
 class QuadrotorContainerParams(VehicleParams, LiquidFields, ContainerFields):
     """A quadrotor carrying a rectangular liquid container on a cable (planar, SI units)."""
 
-    tank_length_m: float = param(0.1, 'container extent along linear.x [m]', lo=0.01, hi=100.0)
+    tank_length_m: float = param(0.1, 'container extent along linear.x [m]', lo=0.01, hi=10.0)
     liquid_depth_m: float = param(0.05, 'still liquid depth [m]', lo=0.001, hi=100.0)
     liquid_mass_kg: float = param(0.3, 'liquid mass [kg]', lo=1e-3, hi=1e7)
     cable_length_m: float = param(1.0, 'vehicle centre of mass to the centre of mass of '
@@ -179,6 +198,7 @@ class QuadrotorContainerParams(VehicleParams, LiquidFields, ContainerFields):
         check(self)
         if self.tank_shape != 'rectangular':
             raise ParamError('quadrotor_slung_container models a rectangular container')
+        self.check_hover(self.container_mass_kg + self.liquid_mass_kg)
 
 
 class QuadrotorContainer(Compiled, HungContainer):

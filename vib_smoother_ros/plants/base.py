@@ -172,6 +172,13 @@ state's change.  Every shipped config stays at :math:`h|\\lambda| \\le 0.11` wit
 (5 ms; the links' and tanks' accuracy bounds, shorter), so none changes."""
 
 
+MIN_STEP_S: Final = 2e-6
+"""The shortest RK4 substep a plant may need [s].  A substep costs 2.5-6 microseconds of compiled
+code, so below this a 20 s run takes minutes, a plant_node falls behind real time, and one tick
+runs so long in machine code that no signal is seen until it ends (a long shallow tank in a hung
+container, 10^-13 s).  Every parameter alone at either end of its range stays above it."""
+
+
 def stable_step_s(plant: Plant, step_s: float) -> float:
     """The RK4 substep [s] for ``plant``: ``step_s``, or less where a fast loop needs it.
 
@@ -179,9 +186,21 @@ def stable_step_s(plant: Plant, step_s: float) -> float:
     a stiff rigging a high mode.  Either makes a fixed 5 ms step diverge or settle wrong below
     :math:`\\tau \\approx 2` ms.  The bound is :data:`STIFF_STEP` over the spectral radius of the
     Jacobian at rest.
+
+    Raises
+    ------
+    ValueError
+        If the substep would be shorter than :data:`MIN_STEP_S` (parameters far apart: masses,
+        lengths or time constants).
     """
     radius = float(np.abs(np.linalg.eigvals(_jacobian(plant, None, 1e-6))).max())
-    return min(step_s, STIFF_STEP / radius) if radius > 0.0 else step_s
+    step = min(step_s, STIFF_STEP / radius) if radius > 0.0 else step_s
+    if step < MIN_STEP_S:
+        raise ValueError(f'these parameters give a mode of {radius:.3g}/s, which needs RK4 '
+                         f'substeps of {step:.2g} s, below the {MIN_STEP_S:g} s this simulator '
+                         'takes (a run would crawl): bring masses, lengths and time constants '
+                         'closer together')
+    return step
 
 
 def loop_time_constant_s(plant: Plant, state: str, eps: float = 1e-6) -> float:

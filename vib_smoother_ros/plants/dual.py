@@ -72,9 +72,14 @@ class DualCraneParams(DriveParams):
         check_above_stop(self.cable_length_m, self.min_cable_m)
         if self.attach_m > self.bar_length_m:
             raise ValueError('attach_span_m must not exceed bar_length_m')
-        if abs(self.span_m - self.attach_m) / 2 >= self.cable_length_m:
+        reach = abs(self.span_m - self.attach_m) / 2
+        if reach >= self.cable_length_m:
             raise ValueError('the cables cannot reach: |trolley_span_m - attach_span_m| / 2 '
                              'must be below cable_length_m')
+        if reach >= self.min_cable_m:  # hoisted to the stop, the cables would pull level
+            raise ValueError(f'min_cable_m ({self.min_cable_m:g} m) must be longer than '
+                             f'|trolley_span_m - attach_span_m| / 2 ({reach:g} m): hoisted to '
+                             'the stop, the cables would pull level with the bar')
 
     @property
     def attach_m(self) -> float:

@@ -87,7 +87,7 @@ PLANTS: Final[tuple[PlantDef, ...]] = (
     PlantDef('dual_crane', DualCraneParams, DualCrane,
              'two trolleys carry a rigid bar on two cables, one command for both; 3-D or planar',
              ('linear.x', 'linear.y', 'linear.z'),
-             ((0, 1.0, {}), (1, 1.0, {'trolley_span_m': 6.0}))),
+             ((0, 1.0, {}), (1, 1.0, {'trolley_span_m': 6.0, 'min_cable_m': 1.5}))),
     PlantDef('quadrotor_slung_load', QuadrotorParams, QuadrotorSlungLoad,
              'a quadrotor tracking velocity through its attitude loop, load on a cable',
              ('linear.x', 'linear.y', 'linear.z'), ((0, 1.0, {}),)),
@@ -141,10 +141,10 @@ def make_plant(name: str, overrides: Mapping[str, object] | None = None) -> Plan
     entry = plant_def(name)
     try:
         plant = entry.make(build(entry.params, dict(overrides or {}), what=name))
+        plant.name = name  # one class may serve several entries (bridge crane, double pendulum)
+        plant.max_step_s = stable_step_s(plant, getattr(plant, 'max_step_s', DEFAULT_STEP_S))
     except ParamError:
         raise
     except (TypeError, ValueError) as err:
         raise ParamError(f'{name}: {err}') from None
-    plant.name = name  # one class may serve several entries (bridge crane, double pendulum)
-    plant.max_step_s = stable_step_s(plant, getattr(plant, 'max_step_s', DEFAULT_STEP_S))
     return plant
