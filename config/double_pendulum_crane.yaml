@@ -127,7 +127,7 @@ plant:
     gust_force_n: 0.0
     # period of the gust [s] [0.01, 10000.0]
     gust_period_s: 7.0
-    # the hoist stops at this cable length [m] [0.01, 500.0]
+    # the hoist stops at this cable length [m] [0.01, 100.0]
     min_cable_m: 0.5
     # motion in the x-z plane only (y commands ignored)
     planar: false

@@ -128,7 +128,7 @@ plant:
     drive_mismatch: 0.0
     # viscous drag per unit mass on the bar [1/s] [0.0, 100.0]
     damping_per_s: 0.0
-    # the hoists stop at this cable length [m] [0.01, 500.0]
+    # the hoists stop at this cable length [m] [0.01, 100.0]
     min_cable_m: 0.5
     # motion in the x-z plane only (y commands ignored)
     planar: false

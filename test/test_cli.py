@@ -765,3 +765,17 @@ def test_compare_without_a_plot_is_refused(tmp_path, command):
     one_line_error(run(*args, check=False), '--compare', '--plot')
     assert sorted(p.name for p in tmp_path.iterdir()) == ['cmd.csv']
     assert run(*args, '--plot', tmp_path / 'p.png').returncode == 0  # with it: drawn
+
+
+def test_a_split_recording_is_not_a_bag_named_twice(tmp_path):
+    """Review finding: the files of a split rosbag2 recording, named one by one, were refused as
+    one bag named twice; the folder and one of its files still are."""
+    from vib_smoother_ros.cli.common import CliError, distinct_bags
+
+    bag = tmp_path / 'rec'
+    bag.mkdir()
+    for name in ('metadata.yaml', 'rec_0.mcap', 'rec_1.mcap'):
+        (bag / name).write_text(name)
+    distinct_bags([bag / 'rec_0.mcap', bag / 'rec_1.mcap'])
+    with pytest.raises(CliError, match=r'rec_1\.mcap: the bag is named twice \(as .*rec\)'):
+        distinct_bags([bag, bag / 'rec_1.mcap'])

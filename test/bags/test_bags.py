@@ -535,6 +535,10 @@ def test_parent_folders_made_for_an_output_go_when_no_output_comes(tmp_path):
     with staged(out) as built:
         built.write_text('done')
     assert out.read_text() == 'done'
+    (tmp_path / 'mine').mkdir()  # a folder of the user's, named through one that is missing
+    with pytest.raises(RuntimeError), staged(tmp_path / 'missing' / '..' / 'mine' / 'x.csv'):
+        raise RuntimeError
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['mine', 'new']
 
 
 @pytest.mark.parametrize('overwrite', [False, True])

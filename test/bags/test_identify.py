@@ -264,6 +264,13 @@ def test_a_gap_longer_than_max_gap_is_refused(crane_bag, tmp_path):
     assert 'a gap of 698' in p.stderr
     assert 'give --max-gap' in p.stderr
     assert cli('identify', paused, '--max-gap', '800').returncode == 0
+    # a topic identify does not read, recorded long before the rest: no gap for identify
+    start = min(m.stamp_ns for m in iter_messages(bag))
+    early = _bag(tmp_path / 'early', [('/other', codec.FLOAT64, start - 700 * NS_PER_S,
+                                       codec.float64(1.0)),
+                                      *((m.topic, m.msgtype, m.stamp_ns, m.data)
+                                        for m in iter_messages(bag))])
+    assert cli('identify', early).returncode == 0
 
 
 def test_a_bag_named_twice_is_refused(crane_bag, tmp_path):

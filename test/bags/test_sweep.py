@@ -278,7 +278,6 @@ def test_a_killed_worker_ends_the_sweep_with_one_line_not_a_hang(tmp_path):
     assert proc.stdout.startswith('[0] a worker ended unexpectedly (exit code -9')
 
 
-
 def test_max_gap_reaches_each_replay(corpus, tmp_path):
     """Review finding: README lists --max-gap among the shared options, and sweep had none: a
     corpus with a long pause could be replayed but not swept.  A 30 s pause in a bag passes
@@ -295,7 +294,7 @@ def test_max_gap_reaches_each_replay(corpus, tmp_path):
             'shaper=zv', '--workers', '1', '--quiet')
     for extra, error in (((), ''), (('--max-gap', '10'), 'give --max-gap to allow it')):
         out = tmp_path / f'out{len(extra)}'
-        in_process(*args, *extra, '--output', out)
+        assert in_process(*args, *extra, '--output', out).returncode == (2 if error else 0)
         with (out / 'results.csv').open() as fh:
             rows = list(csv.DictReader(fh))
         assert rows[0]['error'].endswith(error)

@@ -257,3 +257,16 @@ def test_a_shutdown_while_moving_stops_shaped_then_exits(ros, procs):
     assert stop[-1] == 0.0
     assert np.abs(np.diff(stop)).max() <= 5 * 1.1 * 0.5 / 100
     assert proc.returncode == 0
+
+
+@pytest.mark.ros
+def test_a_node_configured_in_bypass_says_so(ros, procs):
+    """Review finding: configured with mode bypass, the node logged 'configured: shaping
+    [linear.x, linear.y] with two-piece' while it passed the commands through unshaped.  It
+    warns that it is in bypass."""
+    proc = procs.start('smoother_node', '-p', 'mode:=bypass', name='smoother')
+    ros.spin_until(lambda: 'configured' in procs.log('smoother'), 20.0, 'the configure line')
+    line = next(x for x in procs.log('smoother').splitlines() if 'configured' in x)
+    assert 'WARN' in line
+    assert 'configured in bypass: no shaping' in line
+    assert proc.poll() is None

@@ -438,7 +438,7 @@ def test_no_parameter_alone_at_an_end_of_its_range_is_too_stiff():
 def test_a_thrust_that_cannot_hold_the_weight_is_refused(name, values):
     """Review finding: a 10 kg quadrotor on 60 N of thrust started 'in hover' and fell to
     z = -787 m in 20 s, reported as a swing of 0.12 rad.  Refused; the defaults hover."""
-    with pytest.raises(ValueError, match='cannot hold the weight'):
+    with pytest.raises(ValueError, match='must exceed the weight'):
         make_plant(name, values)
     plant = make_plant(name)
     tr = simulate(plant, np.zeros((200, 6)), 20.0)
@@ -460,7 +460,7 @@ def test_the_dual_cranes_stop_lies_below_the_cables_reach():
 
 
 @pytest.mark.parametrize('name', ['bridge_crane', 'double_pendulum', 'tower_crane', 'dual_crane'])
-@pytest.mark.parametrize('values', [{'cable_length_m': 0.05}, {'min_cable_m': 500.0},
+@pytest.mark.parametrize('values', [{'cable_length_m': 0.05}, {'min_cable_m': 50.0},
                                     {'cable_length_m': 2.0, 'min_cable_m': 2.0}],
                          ids=['short-cable', 'high-stop', 'at-the-stop'])
 def test_a_cable_at_or_past_the_hoists_stop_is_refused(name, values):

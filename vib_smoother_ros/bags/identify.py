@@ -40,7 +40,7 @@ from scipy.linalg import expm
 from scipy.signal import lfilter
 
 from vib_smoother_ros import codec
-from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages, within_gap
+from vib_smoother_ros.bags.io import BagError, bag_topics, iter_messages, within_gap
 from vib_smoother_ros.plants.metrics import move_metrics
 from vib_smoother_ros.shaping.modefit import fit_free_swing, fitted
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz
@@ -210,7 +210,7 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
         if topic in topics:
             sinks.setdefault(topic, []).append((times, values, decode))
     t0: int | None = None
-    for m in within_gap(bag, iter_messages(bag, list(sinks)), max_gap_s, [bag_span(bag)[0]]):
+    for m in within_gap(bag, iter_messages(bag, list(sinks)), max_gap_s):
         t0 = m.stamp_ns if t0 is None else t0
         t = (m.stamp_ns - t0) / NS_PER_S
         try:

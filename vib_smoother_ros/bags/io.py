@@ -243,12 +243,15 @@ def _chunk_messages(path: Path, mcap: Path, channels: dict[int, tuple[str, str]]
             yield from msgs
 
 
-def within_gap(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float, last: list[int]
-               ) -> Iterator[RawMessage]:
+def within_gap(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float,
+               last: list[int] | None = None) -> Iterator[RawMessage]:
     """The messages, refusing a jump in time larger than ``max_gap_s`` (a wild stamp) from
-    ``last[0]`` (the bag's declared start) on; ``last[0]`` then follows the latest stamp read
+    ``last[0]`` on (replay: the bag's declared start; None: the first of ``msgs``, for a reader
+    of a few topics, whose time starts there); ``last[0]`` then follows the latest stamp read
     (the end the messages, not the metadata, give)."""
     for m in msgs:
+        if last is None:
+            last = [m.stamp_ns]
         if m.stamp_ns - last[0] > max_gap_s * NS_PER_S:
             raise BagError(f'{bag}: a gap of {(m.stamp_ns - last[0]) / NS_PER_S:.6g} s before '
                            f'the {m.topic} message at {m.stamp_ns} ns; give --max-gap to allow '
@@ -349,6 +352,7 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
     empty.
     """
     out = check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
+    out = out.parent.resolve() / out.name  # a/../b: no folder a, and b is not taken for new
     made = [p for p in out.parents if not p.exists()]  # innermost first
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = out.with_name(f'.{out.name}.partial-{os.getpid()}')

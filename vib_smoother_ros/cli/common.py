@@ -33,7 +33,7 @@ DESIGN_OPTIONS: Final = {'rigging_offset': 'rigging_offset_m', 'damping': 'dampi
                          'vtol': 'vtol', 'derivatives': 'derivatives'}
 
 
-def span(name: str, *, above: bool = False) -> str:
+def help_range(name: str, *, above: bool = False) -> str:
     """The range of the smoother parameter ``name`` as help text says it: ``LO to HI``, or
     ``above LO, at most HI`` where a command refuses the low end itself (``above``)."""
     spec = BY_NAME[name]
@@ -49,9 +49,9 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
                        help='one of: ' + ' '.join(SHAPER_NAMES))
     src = p.add_mutually_exclusive_group(required=required)
     src.add_argument('--frequency', type=float, metavar='HZ',
-                     help=f'design frequency [Hz], {span("frequency_hz")}')
+                     help=f'design frequency [Hz], {help_range("frequency_hz")}')
     src.add_argument('--cable-length', type=float, metavar='M',
-                     help=f'pendulum cable length [m], {span("cable_length_m")}; frequency = '
+                     help=f'pendulum cable length [m], {help_range("cable_length_m")}; frequency = '
                      'sqrt(g/(L+offset))/(2 pi)')
     for option, metavar, kind, what in (
             ('rigging_offset', 'M', float, 'added to the cable length [m] (hook and rigging)'),
@@ -60,7 +60,7 @@ def add_design_arguments(p: argparse.ArgumentParser, *, shaper: bool = True,
             ('derivatives', 'N', int, 'two-piece family order: 1 two-piece, 2 s2D, 3 s3D')):
         spec = BY_NAME[DESIGN_OPTIONS[option]]
         p.add_argument('--' + option.replace('_', '-'), type=kind, metavar=metavar,
-                       help=f'{what}, {span(DESIGN_OPTIONS[option])} (default: '
+                       help=f'{what}, {help_range(DESIGN_OPTIONS[option])} (default: '
                        f'{"the params, else " if params else ""}{spec.default:g})')
 
 
@@ -115,7 +115,7 @@ def offline_overrides() -> dict[str, float]:
 def check_compare(args: argparse.Namespace) -> None:
     """``--compare`` only draws in the plot: refused without ``--plot`` (it did nothing)."""
     if args.compare is not None and not args.plot:
-        raise CliError('--compare draws beside it in the plot: give --plot FILE.png too')
+        raise CliError('--compare adds a second curve to the plot: give --plot FILE.png too')
 
 
 def bag_output(path: str, option: str, note: str = '') -> None:
@@ -130,7 +130,7 @@ def add_rate_argument(p: argparse.ArgumentParser, what: str, *, params: bool = F
     params file's with ``params``)."""
     spec = BY_NAME['rate_hz']
     p.add_argument('--rate', type=float, default=None if params else spec.default, metavar='HZ',
-                   help=f'{what} [Hz], {span("rate_hz")} (default: '
+                   help=f'{what} [Hz], {help_range("rate_hz")} (default: '
                    f'{"the params, else " if params else ""}{spec.default:g})')
 
 
@@ -202,18 +202,23 @@ def distinct_outputs(**outputs: str | None) -> None:
         seen[key] = option
 
 
+STORAGE_SUFFIXES: Final = ('.mcap', '.db3')  # the storage files of a rosbag2 folder
+
+
 def distinct_bags(bags: Iterable[str | Path]) -> None:
-    """Refuse a bag named twice (or once by its folder and once by its own MCAP file): it
-    would count twice in a fit, or run twice in a sweep."""
+    """Refuse bags that share a storage file: one named twice, or once by its rosbag2 folder and
+    once by a file in it.  It would count twice in a fit, or run twice in a sweep.  (The files
+    of a split recording, named one by one, are distinct.)"""
     seen: dict[Path, str | Path] = {}
     for bag in bags:
-        key = Path(bag).resolve()
-        if key.is_file() and (key.parent / 'metadata.yaml').is_file():
-            key = key.parent  # a storage file of a rosbag2 folder: that bag
-        if key in seen:
-            also = '' if str(seen[key]) == str(bag) else f' (as {seen[key]})'
+        path = Path(bag).resolve()
+        files = ([f for f in path.iterdir() if f.suffix in STORAGE_SUFFIXES] if path.is_dir()
+                 else []) or [path]
+        twice = next((seen[f] for f in files if f in seen), None)
+        if twice is not None:
+            also = '' if str(twice) == str(bag) else f' (as {twice})'
             raise CliError(f'{bag}: the bag is named twice{also}; each bag counts once')
-        seen[key] = bag
+        seen.update(dict.fromkeys(files, bag))
 
 
 def topic_names(option: str, names: Iterable[str]) -> None:

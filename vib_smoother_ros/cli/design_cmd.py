@@ -28,6 +28,8 @@ if TYPE_CHECKING:
     import argparse
 
 DEFAULT_COMPARE = 'zv,zvd,ei,one-piece,two-piece,three-piece'
+LEVEL = (0.0, 1.0)  # sensitivity --level: a residual fraction strictly between
+MAX_RATIO = (1.0, 50.0)  # sensitivity --max-ratio: above 1, at most 50 [omega/omega_m]
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -41,9 +43,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser('sensitivity', help='residual vibration over frequency, insensitivity band')
     add_design_arguments(p)
     p.add_argument('--level', type=float, default=0.05, metavar='L',
-                   help='band level, above 0 and below 1 (default 0.05)')
+                   help=f'band level, above {LEVEL[0]:g} and below {LEVEL[1]:g} (default 0.05)')
     p.add_argument('--max-ratio', type=float, default=5.0, metavar='R',
-                   help='largest omega/omega_m examined, above 1, at most 50 (default 5)')
+                   help=f'largest omega/omega_m examined, above {MAX_RATIO[0]:g}, at most '
+                   f'{MAX_RATIO[1]:g} (default 5)')
     p.add_argument('--json', action='store_true', help='print one JSON object')
     p.add_argument('--plot', metavar='FILE.png', help='write sensitivity curves to a figure')
     p.add_argument('--compare', metavar='S2,S3,...',
@@ -88,16 +91,18 @@ def run_design(args: argparse.Namespace) -> None:
 
 def run_sensitivity(args: argparse.Namespace) -> None:
     """Print the band and the curve; optionally plot several shapers together."""
-    if not 0.0 < args.level < 1.0:
-        raise CliError(f'--level must be in (0, 1), got {args.level}')
-    if not 1.0 < args.max_ratio <= 50.0:
-        raise CliError(f'--max-ratio must be in (1, 50], got {args.max_ratio}')
-    check_compare(args)
-    plot_file(args.plot, overwrite=args.overwrite)
+    if not LEVEL[0] < args.level < LEVEL[1]:
+        raise CliError(f'--level must be above {LEVEL[0]:g} and below {LEVEL[1]:g}, got '
+                       f'{args.level}')
+    if not MAX_RATIO[0] < args.max_ratio <= MAX_RATIO[1]:
+        raise CliError(f'--max-ratio must be above {MAX_RATIO[0]:g}, at most {MAX_RATIO[1]:g}, '
+                       f'got {args.max_ratio}')
     compare = DEFAULT_COMPARE if args.compare is None else args.compare
     unknown = [n for n in compare.split(',') if n and n not in SHAPER_NAMES]
     if unknown:
         raise CliError(f'--compare: unknown shaper {unknown[0]!r}; valid: {" ".join(SHAPER_NAMES)}')
+    check_compare(args)
+    plot_file(args.plot, overwrite=args.overwrite)
     kernel = kernel_from_args(args)
     try:
         band = insensitivity_band(kernel, level=args.level, max_ratio=args.max_ratio)

@@ -16,10 +16,10 @@ from vib_smoother_ros.cli.common import (
     add_params_argument,
     add_rate_argument,
     design_values,
+    help_range,
     max_gap_s,
     offline_overrides,
     progress_bar,
-    span,
     tick_rate,
 )
 from vib_smoother_ros.engine.config import SmootherConfig
@@ -41,11 +41,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         'and limits (the options above then override it)')
     add_rate_argument(p, 'tick rate of the output', params=True)
     p.add_argument('--max-velocity', type=float, metavar='V',
-                   help=f'speed limit of every axis [m/s, rad/s], {span("max_velocity")} '
+                   help=f'speed limit of every axis [m/s, rad/s], {help_range("max_velocity")} '
                    '(default: the params, else 1)')
     p.add_argument('--max-acceleration', type=float, metavar='A',
                    help='acceleration limit of every axis [m/s^2, rad/s^2], '
-                   f'{span("max_acceleration")} (default: the params, else 0.5)')
+                   f'{help_range("max_acceleration")} (default: the params, else 0.5)')
     add_max_gap_argument(p, 'rows')
     p.add_argument('--input', required=True, metavar='IN.csv', help='command log to smooth')
     p.add_argument('--output', required=True, metavar='OUT.csv', help='smoothed log to write')

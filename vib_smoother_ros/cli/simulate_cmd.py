@@ -23,10 +23,10 @@ from vib_smoother_ros.cli.common import (
     check_compare,
     design_values,
     distinct_outputs,
+    help_range,
     max_gap_s,
     offline_overrides,
     plot_file,
-    span,
     tick_rate,
     write_plot,
 )
@@ -72,9 +72,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_design_arguments(p, shaper=False)
     p.add_argument('--shaper', required=True, help='shaper or smoother (as for design)')
     p.add_argument('--max-velocity', type=float, required=True, metavar='V',
-                   help=f'speed limit [m/s], {span("max_velocity", above=True)}')
+                   help=f'speed limit [m/s], {help_range("max_velocity", above=True)}')
     p.add_argument('--max-acceleration', type=float, required=True, metavar='A',
-                   help=f'acceleration limit [m/s^2], {span("max_acceleration")}')
+                   help=f'acceleration limit [m/s^2], {help_range("max_acceleration")}')
     add_rate_argument(p, 'tick rate')
     p.add_argument('--output', required=True, metavar='CMD.csv', help='command to write')
     p.add_argument('--json', action='store_true', help='print one JSON object')

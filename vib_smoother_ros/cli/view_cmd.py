@@ -9,6 +9,7 @@ if TYPE_CHECKING:
     import argparse
 
 DEFAULT_PORT = 8765
+MAX_PORT = 65535  # the highest TCP port
 
 
 def register(sub: Any) -> None:
@@ -18,7 +19,8 @@ def register(sub: Any) -> None:
                        'protocol (foxglove-sdk) until Ctrl-C; connect the Foxglove app to '
                        'ws://localhost:PORT and open the package layout.')
     p.add_argument('--port', type=int, default=DEFAULT_PORT,
-                   help=f'WebSocket port, 0 to 65535 (default {DEFAULT_PORT}; 0 picks a free one)')
+                   help=f'WebSocket port, 0 to {MAX_PORT} (default {DEFAULT_PORT}; 0 picks a free '
+                   'one)')
     p.add_argument('--host', default='127.0.0.1',
                    help='address to listen on (default 127.0.0.1: this machine only)')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
@@ -30,8 +32,8 @@ def run(args: argparse.Namespace) -> None:
     """Run the view until Ctrl-C; one line and exit 2 if it cannot serve."""
     from vib_smoother_ros.cli.common import CliError, topic_names
 
-    if not 0 <= args.port <= 65535:
-        raise CliError(f'--port must be 0..65535, got {args.port}')
+    if not 0 <= args.port <= MAX_PORT:
+        raise CliError(f'--port must be 0..{MAX_PORT}, got {args.port}')
     topic_names('--topics', args.topics)  # rclpy's validator: ROS from here on
     from vib_smoother_ros.nodes.view import ViewError, serve
 

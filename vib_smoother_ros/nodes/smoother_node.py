@@ -172,8 +172,12 @@ class SmootherNode(LifecycleNode):
         self._joints_sub = None
         if s.feedback() or self._config.tuning == 'measured':
             self._subscribe_joints()
-        self.get_logger().info(f'configured: shaping {list(self._config.axes)} with '
-                               f'{self._config.shaper} at {self._config.rate_hz:g} Hz')
+        if self._config.mode == 'bypass':  # (weaker than shaping: a warning, as a change to it is)
+            self.get_logger().warning(f'configured in bypass: no shaping, the limits only, at '
+                                      f'{self._config.rate_hz:g} Hz')
+        else:
+            self.get_logger().info(f'configured: shaping {list(self._config.axes)} with '
+                                   f'{self._config.shaper} at {self._config.rate_hz:g} Hz')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:

@@ -90,8 +90,9 @@ class VehicleParams:
         """
         weight = (self.vehicle_mass_kg + carried_kg) * G
         if self.max_thrust_n <= weight:
-            raise ValueError(f'max_thrust_n ({self.max_thrust_n:g} N) cannot hold the weight of '
-                             f'vehicle and load ({weight:.6g} N): the vehicle would fall')
+            raise ValueError(f'max_thrust_n ({self.max_thrust_n:g} N) must exceed the weight of '
+                             f'vehicle and load ({weight:.6g} N): the vehicle cannot hold its '
+                             'height, let alone tilt to fly')
 
     @property
     def loops(self) -> FlightLoops:
@@ -198,7 +199,12 @@ class QuadrotorContainerParams(VehicleParams, LiquidFields, ContainerFields):
         check(self)
         if self.tank_shape != 'rectangular':
             raise ParamError('quadrotor_slung_container models a rectangular container')
-        self.check_hover(self.container_mass_kg + self.liquid_mass_kg)
+        self.check_hover(self.carried_kg)
+
+    @property
+    def carried_kg(self) -> float:
+        """What the vehicle carries: container and liquid [kg]."""
+        return self.container_mass_kg + self.liquid_mass_kg
 
 
 class QuadrotorContainer(Compiled, HungContainer):
@@ -209,7 +215,7 @@ class QuadrotorContainer(Compiled, HungContainer):
 
     def __init__(self, params: QuadrotorContainerParams) -> None:
         super().__init__(params)
-        self.m_t = params.vehicle_mass_kg + params.container_mass_kg + params.liquid_mass_kg
+        self.m_t = params.vehicle_mass_kg + params.carried_kg
         self.mu = self.m_s * self.l_s
         self.kernel = ContainerVehicle(params.loops, self.m_t, self.s, self.mu, self.c, self.m1,
                                        self.l_s, self.c_d)

@@ -52,7 +52,7 @@ class LoadParams(DriveParams):
                                 hi=1e6)
     gust_period_s: float = param(7.0, 'period of the gust [s]', lo=0.01, hi=1e4)
     min_cable_m: float = param(0.5, 'the hoist stops at this cable length [m]', lo=0.01,
-                               hi=500.0)
+                               hi=100.0)
     planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
 
     def __post_init__(self) -> None:

@@ -64,7 +64,7 @@ class DualCraneParams(DriveParams):
     damping_per_s: float = param(0.0, 'viscous drag per unit mass on the bar [1/s]', lo=0.0,
                                  hi=100.0)
     min_cable_m: float = param(0.5, 'the hoists stop at this cable length [m]', lo=0.01,
-                               hi=500.0)
+                               hi=100.0)
     planar: bool = param(False, 'motion in the x-z plane only (y commands ignored)')
 
     def __post_init__(self) -> None:
