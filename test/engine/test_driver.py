@@ -414,6 +414,11 @@ def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():
     limited = d.config.replace(soft_limits='linear.x=0.0:10.0')
     assert weakenings(limited, limited.replace(soft_limit_margin=0.0)) == [
         'soft_limit_margin: 0.05 -> 0.0 (stops nearer the soft limits)']
+    # review finding: widening the plausible lengths went unsaid; narrowing them weakens nothing
+    assert weakenings(limited, limited.replace(min_length_m=0.05, max_length_m=500.0)) == [
+        'min_length_m: 0.5 -> 0.05 (shorter cable readings are believed)',
+        'max_length_m: 60.0 -> 500.0 (longer cable readings are believed)']
+    assert weakenings(limited, limited.replace(min_length_m=1.0, max_length_m=30.0)) == []
 
 
 NO_IMPORT_IN_A_TICK = '''

@@ -392,7 +392,7 @@ def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
     """(parameter, why) for each way ``new`` weakens the command path against ``old``:
     shaping switched off (bypass, shaper none, an axis no longer shaped), limits raised, a
     longer command timeout or length timeout, the distance correction off, soft limits widened
-    or removed, a smaller soft-limit margin."""
+    or removed, a smaller soft-limit margin, a wider window of plausible cable lengths."""
     out = []
 
     def line(name: str, why: str) -> None:
@@ -427,4 +427,8 @@ def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
             line('soft_limits', f'{AXES[i]} widened or removed')
     if new.soft_limit_margin < old.soft_limit_margin and any(new.travel_limits):
         line('soft_limit_margin', 'stops nearer the soft limits')
+    if new.min_length_m < old.min_length_m:
+        line('min_length_m', 'shorter cable readings are believed')
+    if new.max_length_m > old.max_length_m:
+        line('max_length_m', 'longer cable readings are believed')
     return out
