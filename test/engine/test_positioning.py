@@ -383,3 +383,32 @@ def test_an_axis_in_bypass_with_a_debt_rests_and_rereads_its_position():
     assert eng.idle
     assert abs(eng.status().axes[0].distance_shift) > 1.0
     assert eng.stop_positions()[0] == pytest.approx(x + 5.0, abs=1e-9)
+
+
+@pytest.mark.parametrize('lost', ['timeout', 'halt'])
+def test_a_lost_operator_or_a_halt_stops_where_the_stop_distance_said(lost):
+    """Review finding (a seeded search): a retune during travel (5 m -> 15 m of cable) leaves a
+    debt, which the correction pays while the operator holds -0.8 m/s.  When the commands
+    stopped, the debt was forgiven but the correction in force was not: frozen while the stop
+    took the whole acceleration budget, then played out by the kernel, it paid the debt and
+    1.6 m more, backwards (+0.17 m/s after a -0.8 m/s move), and the load stopped 2 m short.
+    Now the stop ends within a centimetre of where the tick before it said (``stop_distance``),
+    and nothing runs backwards but what the kernel already held."""
+    eng = engine(shaper='two-piece', cable_length_m=5.0, command_timeout_s=0.5,
+                 max_length_rate_mps=50.0)  # (the retune done at once: no new debt in the stop)
+    out, predicted = [], None
+    for k in range(4000):
+        if k == 1000:
+            eng.reconfigure(eng.config.replace(cable_length_m=15.0))
+        if k < 1200:
+            eng.set_command(k * P, [-0.8, 0, 0, 0, 0, 0])
+        if lost == 'halt' and k == 1200:
+            eng.set_halt(True)
+        before = sum(out) * DT + eng.stop_distances()[0], eng.status().axes[0].correction
+        out.append(eng.tick(k * P)[0])
+        if predicted is None and (eng.status().timed_out or eng.status().halted):
+            predicted, correction = before  # said by the last tick before the stop
+            assert abs(correction) > 0.5  # a correction in force when the stop began
+    assert eng.idle
+    assert sum(out) * DT == pytest.approx(predicted, abs=0.01)  # (2.0 m short before)
+    assert max(out[1200:]) < 0.01  # (0.17 m/s before)

@@ -491,6 +491,12 @@ class CommandSmoother:
             self._closed_loop_move(i, ax)
             return 0.0
         ax.rest_ticks = 0
+        if ax.c != 0.0 and stopping and not ax.move_end:
+            # a lost operator or a halt forgives the debt, and the correction paying it goes
+            # with it: folded into the input (w unchanged, no step), it ramps to zero with the
+            # rest.  Left alone it stayed frozen while the input used the whole acceleration
+            # budget, then the kernel played it out: the debt paid, and more, backwards.
+            ax.u, ax.c = ax.u + ax.c, 0.0
         clamped = vmax if target > vmax else -vmax if target < -vmax else target
         want = clamped - ax.u
         if -amax * ARRIVE <= want <= amax * ARRIVE:  # arrived (to rounding of the limit)
