@@ -392,8 +392,8 @@ def test_a_lost_operator_or_a_halt_stops_where_the_stop_distance_said(lost):
     stopped, the debt was forgiven but the correction in force was not: frozen while the stop
     took the whole acceleration budget, then played out by the kernel, it paid the debt and
     1.6 m more, backwards (+0.17 m/s after a -0.8 m/s move), and the load stopped 2 m short.
-    Now the stop ends within a centimetre of where the tick before it said (``stop_distance``),
-    and nothing runs backwards but what the kernel already held."""
+    Now the stop ends exactly where the tick before it said (``stop_distance``), and nothing
+    runs backwards but what the kernel already held."""
     eng = engine(shaper='two-piece', cable_length_m=5.0, command_timeout_s=0.5,
                  max_length_rate_mps=50.0)  # (the retune done at once: no new debt in the stop)
     out, predicted = [], None
@@ -404,11 +404,13 @@ def test_a_lost_operator_or_a_halt_stops_where_the_stop_distance_said(lost):
             eng.set_command(k * P, [-0.8, 0, 0, 0, 0, 0])
         if lost == 'halt' and k == 1200:
             eng.set_halt(True)
-        before = sum(out) * DT + eng.stop_distances()[0], eng.status().axes[0].correction
+        # (stop_distance counts the output of the tick that reported it: out[-1] once)
+        before = (sum(out[:-1]) * DT + eng.stop_distances()[0],
+                  eng.status().axes[0].correction)
         out.append(eng.tick(k * P)[0])
         if predicted is None and (eng.status().timed_out or eng.status().halted):
             predicted, correction = before  # said by the last tick before the stop
             assert abs(correction) > 0.5  # a correction in force when the stop began
     assert eng.idle
-    assert sum(out) * DT == pytest.approx(predicted, abs=0.01)  # (2.0 m short before)
+    assert sum(out) * DT == pytest.approx(predicted, abs=1e-9)  # (2.0 m short before)
     assert max(out[1200:]) < 0.01  # (0.17 m/s before)
