@@ -414,3 +414,37 @@ def test_a_lost_operator_or_a_halt_stops_where_the_stop_distance_said(lost):
     assert eng.idle
     assert sum(out) * DT == pytest.approx(predicted, abs=1e-9)  # (2.0 m short before)
     assert max(out[1200:]) < 0.01  # (0.17 m/s before)
+
+
+def test_the_correction_never_drives_against_a_held_command():
+    """Review finding (a seeded search, shrunk to these nine events): a debt run up by retunes
+    while the operator reversed (a 5 m -> 20 m hoist, EI, a lower acceleration limit, then a
+    raised speed limit) was paid against the command the operator then held: 0.35 m/s
+    backwards (0.77 m/s in the full history) while the lever held +0.87 m/s, 30 s and more into
+    the hold.  With a command held, the correction at most holds the axis still; the rest is
+    paid after the release."""
+    eng = CommandSmoother(SmootherConfig.from_mapping({
+        'axes': ('linear.x', 'linear.y'), 'cable_length_m': 5.0, 'min_length_m': 1.0,
+        'max_length_m': 30.0, 'command_timeout_s': 0.5}))
+    events = {1113: ('cmd', 1.171781910650208), 1258: ('len', 5.17324566583137),
+              1438: ('shaper', 'ei'), 1649: ('len', 20.371484044936484),
+              1661: ('cmd', -0.4125845504448288), 2268: ('amax', 0.2),
+              2762: ('len', 19.296662151786727), 2894: ('len', 19.453008124611582),
+              2978: ('vmax', 1.5)}
+    command, held = 0.0, 0.8737924228365591
+    out = []
+    for k in range(9000):
+        kind, value = events.get(k, (None, None))
+        if kind == 'cmd':
+            command = value
+        elif kind == 'len':
+            eng.set_length(k * P, value)
+        elif kind == 'shaper':
+            eng.reconfigure(eng.config.replace(shaper=value))
+        elif kind in ('amax', 'vmax'):
+            name = {'amax': 'max_acceleration', 'vmax': 'max_velocity'}[kind]
+            eng.reconfigure(eng.config.replace(**{name: (value,) * 6}))
+        eng.set_command(k * P, [0.0, command if k < 3000 else held, 0, 0, 0, 0])
+        out.append(eng.tick(k * P)[1])
+    assert min(out[6000:]) >= 0.0  # (-0.35 m/s before)
+    assert out[-1] == pytest.approx(held, rel=1e-3)  # the debt paid by slowing, not reversing

@@ -543,12 +543,18 @@ class CommandSmoother:
     def _correction(self, ax: _Axis, kernel: Kernel | None, vmax: float, budget: float,
                     stopping: bool) -> float:
         """The distance correction for this tick: pays back ``-distance_shift`` with time
-        constant ``CORRECTION_TIME_S``, inside the speed headroom and the acceleration budget."""
+        constant ``CORRECTION_TIME_S``, inside the speed headroom and the acceleration budget,
+        and never against a held command: with ``u`` non-zero, ``u + c`` keeps its sign (at
+        most the correction holds the axis still, and pays the rest after the release).  A debt
+        run up by a long hoist during travel drove it 0.74 m/s backwards while the operator held
+        0.87 m/s forwards."""
         want = 0.0
         if self.config.conserve_distance and kernel is not None and not stopping and not ax.hold:
             debt = -ax.shift
             if abs(debt) > CORRECTION_DONE:
-                want = min(max(debt / CORRECTION_TIME_S, -vmax - ax.u), vmax - ax.u)
+                lo = -vmax - ax.u if ax.u <= 0.0 else -ax.u
+                hi = vmax - ax.u if ax.u >= 0.0 else -ax.u
+                want = min(max(debt / CORRECTION_TIME_S, lo), hi)
         budget = max(budget, 0.0)
         dc = min(max(want - ax.c, -budget), budget)
         return ax.c + dc
