@@ -34,7 +34,7 @@ import zlib
 from contextlib import contextmanager, suppress
 from itertools import pairwise
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, Final, NamedTuple
 
 from rosbags.rosbag2 import Reader, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
@@ -149,11 +149,20 @@ def iter_messages(path: str | Path, topics: Iterable[str] | None = None
             reader.close()
 
 
+STORAGE_SUFFIXES: Final = ('.mcap', '.db3')
+"""The storage files of a rosbag2 folder (MCAP, SQLite)."""
+
+
+def storage_files(path: Path) -> list[Path]:
+    """A bag's storage files: those in a rosbag2 folder, or the bare file itself (rosbags also
+    opens a bare .mcap file)."""
+    return [p for p in path.iterdir() if p.suffix in STORAGE_SUFFIXES] if path.is_dir() else [path]
+
+
 def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
     """The messages on ``topics`` read straight from the chunks (module docstring), or None
     when the bag is not one MCAP file of uncompressed, time-ordered, indexed chunks."""
-    files = ([p for p in path.iterdir() if p.suffix in ('.mcap', '.db3')] if path.is_dir()
-             else [path])  # rosbags also opens a bare .mcap file
+    files = storage_files(path)
     if len(files) != 1 or files[0].suffix != '.mcap':
         return None
     try:
@@ -296,7 +305,7 @@ def is_bag_dir(path: Path) -> bool:
     """True for a rosbag2 directory (a metadata.yaml and storage files, nothing else inside)."""
     if not path.is_dir() or not (path / 'metadata.yaml').is_file():
         return False
-    return all(p.is_file() and (p.name == 'metadata.yaml' or p.suffix in ('.mcap', '.db3'))
+    return all(p.is_file() and (p.name == 'metadata.yaml' or p.suffix in STORAGE_SUFFIXES)
                for p in path.iterdir())
 
 

@@ -202,18 +202,16 @@ def distinct_outputs(**outputs: str | None) -> None:
         seen[key] = option
 
 
-STORAGE_SUFFIXES: Final = ('.mcap', '.db3')  # the storage files of a rosbag2 folder
-
-
 def distinct_bags(bags: Iterable[str | Path]) -> None:
     """Refuse bags that share a storage file: one named twice, or once by its rosbag2 folder and
     once by a file in it.  It would count twice in a fit, or run twice in a sweep.  (The files
     of a split recording, named one by one, are distinct.)"""
+    from vib_smoother_ros.bags.io import storage_files
+
     seen: dict[Path, str | Path] = {}
     for bag in bags:
         path = Path(bag).resolve()
-        files = ([f for f in path.iterdir() if f.suffix in STORAGE_SUFFIXES] if path.is_dir()
-                 else []) or [path]
+        files = storage_files(path) or [path]
         twice = next((seen[f] for f in files if f in seen), None)
         if twice is not None:
             also = '' if str(twice) == str(bag) else f' (as {twice})'

@@ -546,8 +546,8 @@ class CommandSmoother:
         constant ``CORRECTION_TIME_S``, inside the speed headroom and the acceleration budget,
         and never against a held command: with ``u`` non-zero, ``u + c`` keeps its sign (at
         most the correction holds the axis still, and pays the rest after the release).  A debt
-        run up by a long hoist during travel drove it 0.74 m/s backwards while the operator held
-        0.87 m/s forwards."""
+        run up by retunes while the operator reversed drove the axis 0.35-0.77 m/s backwards
+        while the operator held 0.87 m/s forwards."""
         want = 0.0
         if self.config.conserve_distance and kernel is not None and not stopping and not ax.hold:
             debt = -ax.shift

@@ -72,14 +72,13 @@ class DualCraneParams(DriveParams):
         check_above_stop(self.cable_length_m, self.min_cable_m)
         if self.attach_m > self.bar_length_m:
             raise ValueError('attach_span_m must not exceed bar_length_m')
-        reach = abs(self.span_m - self.attach_m) / 2
-        if reach >= self.cable_length_m:
+        if self.reach_m >= self.cable_length_m:
             raise ValueError('the cables cannot reach: |trolley_span_m - attach_span_m| / 2 '
                              'must be below cable_length_m')
-        if reach >= self.min_cable_m:  # hoisted to the stop, the cables would pull level
+        if self.reach_m >= self.min_cable_m:  # hoisted to the stop, the cables would pull level
             raise ValueError(f'min_cable_m ({self.min_cable_m:g} m) must be longer than '
-                             f'|trolley_span_m - attach_span_m| / 2 ({reach:g} m): hoisted to '
-                             'the stop, the cables would pull level with the bar')
+                             f'|trolley_span_m - attach_span_m| / 2 ({self.reach_m:g} m): hoisted '
+                             'to the stop, the cables would pull level with the bar')
 
     @property
     def attach_m(self) -> float:
@@ -90,6 +89,12 @@ class DualCraneParams(DriveParams):
     def span_m(self) -> float:
         """Trolley span D [m]."""
         return self.trolley_span_m or self.attach_m
+
+    @property
+    def reach_m(self) -> float:
+        """Horizontal offset of each cable, |D - a| / 2 [m]: the shortest cable that reaches
+        the bar."""
+        return abs(self.span_m - self.attach_m) / 2
 
     @property
     def inertia_kgm2(self) -> float:
@@ -120,7 +125,7 @@ class DualCrane(Compiled):
         x = np.zeros(22)
         x[0], x[2] = -p.span_m / 2, p.span_m / 2
         x[8] = p.cable_length_m
-        x[12] = -math.sqrt(p.cable_length_m**2 - ((p.span_m - p.attach_m) / 2) ** 2)
+        x[12] = -math.sqrt(p.cable_length_m**2 - p.reach_m**2)
         x[13] = 1.0
         return x
 
