@@ -286,8 +286,9 @@ def format_report(rep: Report) -> str:
             cells = [_fmt(m[key], spec).rjust(len(h)) for h, key, spec in columns]
             lines.append(f'    {i + 1:4d}  ' + '  '.join(cells) + f'  {red:>9}')
     lines.append('  (d: m, or rad for a turning axis; coast: travel after the operator released; '
-                 'travel: of the move; peak acc and jerk: of the drive command; settle "-": not '
-                 'settled within the window)')
+                 'travel: of the')
+    lines.append('  move; peak acc and jerk: of the drive command; settle "-": not settled within '
+                 'the window)')
     if s['running_at_end_s'] is not None:
         lines.append(f'  (a move from {s["running_at_end_s"]:.2f} s was still running when the bag '
                      'ended: not reported)')

@@ -47,7 +47,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser('play', help='publish a bag live over ROS 2 and optionally record',
                        description='Publish a bag live over ROS 2 at its timing, and optionally '
                        'record. Playing starts once every played topic has a listener and every '
-                       'recorded topic exists, or after a discovery timeout.')
+                       'recorded topic exists, or after a discovery timeout. Ctrl-C or SIGTERM ends it, '
+                       'closing a recording as a valid bag (exit 0); a second Ctrl-C exits 130 '
+                       'at once.')
     p.add_argument('bag')
     p.add_argument('--rate', type=float, default=1.0, metavar='X',
                    help='playback speed factor, above 0 (default 1)')

@@ -16,7 +16,8 @@ def register(sub: Any) -> None:
     """Add the ``view`` subcommand."""
     p = sub.add_parser('view', help='serve live ROS topics over the Foxglove WebSocket protocol',
                        description='Serve the live ROS topics over the Foxglove WebSocket '
-                       'protocol (foxglove-sdk) until Ctrl-C; connect the Foxglove app to '
+                       'protocol (foxglove-sdk) until Ctrl-C or SIGTERM (exit 0); connect the '
+                       'Foxglove app to '
                        'ws://localhost:PORT and open the package layout.')
     p.add_argument('--port', type=int, default=DEFAULT_PORT,
                    help=f'WebSocket port, 0 to {MAX_PORT} (default {DEFAULT_PORT}; 0 picks a free '
