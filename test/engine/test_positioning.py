@@ -177,6 +177,31 @@ def test_soft_limit_holds_a_full_speed_approach():
     assert back[-1] < pos[-1]  # away from the limit: allowed
 
 
+@pytest.mark.parametrize('sign', [1.0, -1.0], ids=['upper limit', 'lower limit'])
+@pytest.mark.parametrize('debt', ['speed limit lowered', 'hoisted up'])
+def test_a_debt_paid_after_the_release_stays_inside_the_soft_limit(debt, sign):
+    """Review finding: a debt run up during travel (the speed limit lowered, a hoist from 12 m to
+    5 m: the kernel's delay shortens) cannot be paid while the operator holds the speed limit,
+    so the correction pays it after the release -- also where the soft limit held the command:
+    the axis ended 0.56 m past a limit at 30 m.  The part that would cross the limit (less the
+    margin) is forgiven."""
+    eng = engine(shaper='two-piece', cable_length_m=12.0 if debt == 'hoisted up' else 5.0,
+                 soft_limits='linear.x=-30.0:30.0', soft_limit_margin=0.05,
+                 max_length_rate_mps=50.0)
+    run_with_feedback(eng, 400, operator=sign)
+    if debt == 'hoisted up':
+        eng.set_length(400 * P, 5.0)
+    else:
+        eng.reconfigure(eng.config.replace(max_velocity=(0.6,) + (1.0,) * 5))
+    held = run_with_feedback(eng, 5600, operator=sign, start=400)
+    assert eng.status().axes[0].holding
+    assert abs(eng.status().axes[0].distance_shift) > 0.01  # a debt at the release
+    rest = run_with_feedback(eng, 6000, operator=0.0, start=6000)
+    assert eng.idle
+    assert max(abs(held).max(), abs(rest).max()) <= 30.0 - 0.05 + 1e-9
+    assert abs(rest[-1]) > 29.9  # the debt was paid up to the limit
+
+
 @pytest.mark.parametrize(('call', 'value', 'feedback', 'why'), [
     ('move_by', math.nan, True, 'not finite'),
     ('move_by', 20.0, False, 'larger than its configured travel'),
@@ -365,6 +390,31 @@ def test_a_debt_run_up_while_the_correction_was_off_is_not_paid_when_it_comes_ba
         out.append(eng.tick(k * P)[0])
     assert not any(out[3000:])
     assert eng.status().axes[0].distance_shift == 0.0
+
+
+@pytest.mark.parametrize('shaper', ['two-piece', 'zv'])
+@pytest.mark.parametrize('limit', [1.0, 0.6], ids=['limit kept', 'limit lowered'])
+@pytest.mark.parametrize('off', [{'mode': 'bypass'}, {'shaper': 'none'}, {'axes': ()}],
+                         ids=['bypass', 'shaper none', 'axis not shaped'])
+def test_a_kernel_taking_over_a_moving_axis_does_not_slow_the_held_command(shaper, limit, off):
+    """Review finding: switched from bypass to shaping while the operator held 1.0 m/s, the
+    first shaped tick booked the kernel's delay x the speed (4.5 m at 5 m of cable) as a debt,
+    since a move begun unshaped stops with the kernel's delay; the correction paid it by slowing
+    the held axis to 0.31 m/s (two-piece; zv 0.70) for seconds.  That debt was run up with the
+    correction off, and is forgiven: the output holds the command, or slews to a lowered limit
+    and holds that."""
+    eng = engine(**{'shaper': shaper, 'cable_length_m': 5.0, **off})
+    on = eng.config.replace(mode='shaping', shaper=shaper, axes=('linear.x',),
+                            max_velocity=(limit,) + (1.0,) * 5)
+    out = []
+    for k in range(2500):
+        if k == 500:  # at full speed, held
+            eng.reconfigure(on)
+        eng.set_command(k * P, [1.0, 0, 0, 0, 0, 0])
+        out.append(eng.tick(k * P)[0])
+    assert out[499] == 1.0  # unshaped, at the held speed
+    assert min(out[600:]) == pytest.approx(limit, abs=1e-12)  # past the slew to a lower limit
+    assert eng.status().axes[0].correction == 0.0
 
 
 def test_an_axis_in_bypass_with_a_debt_rests_and_rereads_its_position():

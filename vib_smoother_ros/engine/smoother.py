@@ -506,12 +506,14 @@ class CommandSmoother:
             step = amax if want > 0.0 else -amax
             ax.u += step
         ax.limiting = clamped != target or step != want
-        c = self._correction(ax, kernel, vmax, amax - abs(step), stopping and not ax.move_end) if (
+        c = self._correction(ax, kernel, limits, vmax, amax - abs(step),
+                             stopping and not ax.move_end) if (
             ax.c != 0.0 or (cfg.conserve_distance and abs(ax.shift) > CORRECTION_DONE)
         ) else 0.0
         w = ax.u + c
         d = w - ax.w
         ax.c, ax.w = c, w
+        entering = False
         if kernel is None:  # pass-through or bypass: limits only
             ax.pipelines.clear()
             ax.kernel = None
@@ -521,13 +523,21 @@ class CommandSmoother:
               and len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)):
             pass  # holding still at a steady command: nothing is on its way
         else:
+            unshaped = ax.delay == 0.0 and ax.y != 0.0  # moving with no kernel's delay
             self._shape(ax, kernel, d, t, warp)
+            entering = unshaped and ax.delay > 0.0  # a kernel takes over a moving axis
         if not math.isfinite(ax.y):  # no input makes one, but NaN would pass the speed clamp
             raise FloatingPointError(f'the shaped value on {AXES[i]} is not finite')
         ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
         ax.err += (ax.out - ax.u) * dt
         ax.x_cmd += ax.out * dt
         self._account(ax, amax)
+        if entering:
+            # the move began unshaped (bypass, shaper none, the axis not shaped), so the kernel's
+            # delay x the speed in flight, which its stop now adds, is a debt run up while
+            # nothing shaped: forgiven (README, Positioning).  Paid, it slowed a held 1.0 m/s to
+            # 0.31 m/s for seconds after a switch from bypass to shaping.
+            ax.forgive()
         return ax.out
 
     def _beyond_limit(self, ax: _Axis, limits: tuple[float, float], target: float) -> bool:
@@ -540,8 +550,8 @@ class CommandSmoother:
             return nxt > limits[1] - margin
         return nxt < limits[0] + margin
 
-    def _correction(self, ax: _Axis, kernel: Kernel | None, vmax: float, budget: float,
-                    stopping: bool) -> float:
+    def _correction(self, ax: _Axis, kernel: Kernel | None, limits: tuple[float, float] | None,
+                    vmax: float, budget: float, stopping: bool) -> float:
         """The distance correction for this tick: pays back ``-distance_shift`` with time
         constant ``CORRECTION_TIME_S``, inside the speed headroom and the acceleration budget,
         and never against a held command: with ``u`` non-zero, ``u + c`` keeps its sign (at
@@ -550,7 +560,7 @@ class CommandSmoother:
         while the operator held 0.87 m/s forwards."""
         want = 0.0
         if self.config.conserve_distance and kernel is not None and not stopping and not ax.hold:
-            debt = -ax.shift
+            debt = self._payable(ax, limits)
             if abs(debt) > CORRECTION_DONE:
                 lo = -vmax - ax.u if ax.u <= 0.0 else -ax.u
                 hi = vmax - ax.u if ax.u >= 0.0 else -ax.u
@@ -558,6 +568,24 @@ class CommandSmoother:
         budget = max(budget, 0.0)
         dc = min(max(want - ax.c, -budget), budget)
         return ax.c + dc
+
+    def _payable(self, ax: _Axis, limits: tuple[float, float] | None) -> float:
+        """The debt the correction may pay: ``-shift``, less what would carry the stop past a
+        soft limit (less its margin), which is forgiven.  The correction pays a debt after the
+        release too, where the soft limit held the operator's command: a debt of 0.62 m (a
+        lowered speed limit during travel) carried the axis 0.56 m past the limit."""
+        debt = -ax.shift
+        if limits is None or math.isnan(ax.offset) or debt == 0.0:
+            return debt
+        margin = self.config.soft_limit_margin
+        end = self._stop_position(ax) + debt  # where paying it all would stop the axis
+        excess = end - (limits[1] - margin) if debt > 0.0 else limits[0] + margin - end
+        if excess <= 0.0:
+            return debt
+        cut = math.copysign(min(excess, abs(debt)), debt)
+        ax.err += cut
+        ax.shift += cut
+        return debt - cut
 
     def _account(self, ax: _Axis, amax: float) -> None:
         """Stop distance and distance shift after this tick (docs/theory.md 4.3-4.4)."""
