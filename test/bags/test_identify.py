@@ -307,3 +307,33 @@ def test_a_second_mode_in_half_the_segments_is_not_a_double_pendulum(two_modes, 
         segments.append(Segment('b', 0.0, 30.0, hook, f1, 1e-4, 0.0, 1e-3, 0.05,
                                 f2 if second else None, 0.0 if second else None))
     assert _combine(segments).tuning == tuning
+
+
+def test_one_cable_length_gives_the_pendulum_law_with_a_note(tmp_path):
+    """Review finding: a crane recorded at one cable length was identified as ``tuning:
+    frequency``, and the params written turned off the smoother's retune from the cable length
+    (4.7x the residual swing on a bag that hoists).  One length gives the rigging offset under
+    the assumed pendulum law; a note says it was not checked."""
+    params, _, axis, speed, noise, rate = CASES['bridge_crane']
+    bag = commissioning_bag(tmp_path / 'bag', 'bridge_crane', params, lengths=[6.0], axis=axis,
+                            speed=speed, swing_noise=noise, rate_hz=rate)
+    ident = identify([bag])
+    assert ident.tuning == 'pendulum'
+    assert abs(ident.rigging_offset_m - params['hook_offset_m']) <= 0.05
+    assert ident.notes == ['one cable length recorded (6.000 m): the rigging offset assumes the '
+                           'pendulum law; record moves at a second length to check it']
+    p = cli('identify', bag)
+    assert p.returncode == 0, p.stderr
+    assert f'note: {ident.notes[0]}' in p.stdout
+
+
+def test_a_swing_faster_than_a_pendulum_of_its_one_length_keeps_its_frequency():
+    """At one length, a swing faster than any pendulum of it (here 0.3 Hz on 5 m: an offset of
+    -2.24 m) is no pendulum: its frequency is reported, with a note that the tuning written
+    does not follow the cable."""
+    from vib_smoother_ros.bags.identify import Segment, _combine
+
+    segments = [Segment('b', 0.0, 30.0, 5.0, 0.3, 1e-4, 0.01, 1e-3, 0.05)] * 2
+    ident = _combine(segments)
+    assert (ident.tuning, ident.frequency_hz, ident.rigging_offset_m) == ('frequency', 0.3, None)
+    assert 'does not follow the cable length' in ident.notes[0]

@@ -20,10 +20,13 @@ constant, then with a second damped mode above the first when one is present
 (:mod:`vib_smoother_ros.shaping.modefit`); a pendulum's fitted frequency is corrected for its
 amplitude, :math:`\omega_0 = \omega(1 + \theta^2/16)` (docs/theory.md 5.1).
 
-**Across segments**: with two or more cable lengths, the pendulum law
-:math:`\omega_n^2 = g/(L + \delta)` gives the rigging offset :math:`\delta` as the weighted mean of
-:math:`g/\omega_i^2 - L_i`; a second mode present in most segments is a double pendulum, whose
-rigging length and mass ratio follow in closed form from both frequencies and the hook cable.
+**Across segments**: with cable lengths, the pendulum law :math:`\omega_n^2 = g/(L + \delta)`
+gives the rigging offset :math:`\delta` as the weighted mean of :math:`g/\omega_i^2 - L_i`.  At one
+length the law is assumed, not checked (a note says so), unless the swing is faster than a
+pendulum of that length allows (:math:`\delta < -` ``ONE_LENGTH_SLACK_M``): then the frequency is
+reported, and the note says the tuning will not follow the cable.  A second mode present in most
+segments is a double pendulum, whose rigging length and mass ratio follow in closed form from both
+frequencies and the hook cable.
 Without lengths (links, quadrotors) the frequency is reported directly.
 """
 
@@ -57,6 +60,7 @@ SETTLE_S: Final = 0.25  # after a command change, the drives settle (5 x a 0.05 
 MIN_SEGMENT_S: Final = 4.0  # shortest stretch of steady command worth fitting [s]
 LENGTH_STEADY_M: Final = 0.05  # the cable may wander this much (+0.5 %) within a segment
 DISTINCT_LENGTHS_M: Final = 0.2  # lengths this far apart count as different
+ONE_LENGTH_SLACK_M: Final = 0.05  # at one length, an offset down to -this is a pendulum's [m]
 DEFAULT_JOINTS: Final = {'linear.x': ('swing_x', 'wall_elevation_x'),
                          'linear.y': ('swing_y', 'wall_elevation_y'),
                          'angular.z': ('swing_tangential', 'tip_deflection')}
@@ -101,6 +105,8 @@ class Identification:
     mass_ratio: float | None = None
     rigging_offset_sd_m: float | None = None
     rating: list[dict[str, Any]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    """What the identification assumes or leaves out, in words (one cable length)."""
     traces: list[tuple[FloatArray, FloatArray, FloatArray]] = field(default_factory=list,
                                                                      repr=False)
     """Per segment: time from its start [s], the measured swing and the fit (for plots)."""
@@ -366,18 +372,25 @@ def _combine(segments: list[Segment]) -> Identification:
     if known:
         ell = np.array(lengths, dtype=np.float64)
         median_length = float(np.median(ell))
-        if ell.max() - ell.min() >= DISTINCT_LENGTHS_M:
-            w = 2 * math.pi * f
-            offset_i = G / w**2 - ell
-            var = (2 * G / w**3 * 2 * math.pi * f_sd) ** 2 + 1e-6
-            weights = 1.0 / var
-            offset = float((weights * offset_i).sum() / weights.sum())
-            sd = float(math.sqrt(1.0 / weights.sum()))
+        w = 2 * math.pi * f
+        offset_i = G / w**2 - ell
+        var = (2 * G / w**3 * 2 * math.pi * f_sd) ** 2 + 1e-6
+        weights = 1.0 / var
+        offset = float((weights * offset_i).sum() / weights.sum())
+        sd = float(math.sqrt(1.0 / weights.sum()))
+        one = f'one cable length recorded ({median_length:.3f} m)'
+        if ell.max() - ell.min() >= DISTINCT_LENGTHS_M or offset >= -ONE_LENGTH_SLACK_M:
+            notes = [] if ell.max() - ell.min() >= DISTINCT_LENGTHS_M else [
+                f'{one}: the rigging offset assumes the pendulum law; record moves at a second '
+                'length to check it']
             return Identification('pendulum', math.sqrt(G / (median_length + offset)) /
                                   (2 * math.pi), zeta, offset, median_length, segments,
-                                  rigging_offset_sd_m=sd)
+                                  rigging_offset_sd_m=sd, notes=notes)
         return Identification('frequency', _weighted(f, f_sd), zeta, None, median_length,
-                              segments)
+                              segments, notes=[
+                                  f'{one}, and the swing is faster than a pendulum of that '
+                                  f'length (offset {offset:.3f} m): tuning frequency, which does '
+                                  'not follow the cable length'])
     second = (float(np.median([s.second_frequency_hz for s in with_second]))
               if len(with_second) * 2 > len(segments) else None)
     return Identification('frequency', _weighted(f, f_sd), zeta, None, None, segments,

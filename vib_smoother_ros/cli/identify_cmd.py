@@ -111,6 +111,7 @@ def describe(ident: Identification) -> str:
     if ident.second_length_m is not None:
         lines.append(f'double pendulum: rigging {ident.second_length_m:.3f} m, mass ratio '
                      f'{ident.mass_ratio:.3f}')
+    lines += [f'note: {n}' for n in ident.notes]
     lines.append('segments:  t_start[s]  cable[m]  frequency[Hz]  damping')
     for s in ident.segments:
         cable = '-' if s.cable_length_m is None else f'{s.cable_length_m:.3f}'
