@@ -73,10 +73,13 @@ def test_replay_every_fixture_deterministically(bag, tmp_path):
     moves = rep['runs']['/']['moves']
     assert len(moves) == rep['moves'] >= 1
     for m in moves:
-        for key in ('residual_swing_rad', 'peak_swing_rad', 'move_s', 'delay_s', 'distance_m',
-                    'stop_distance_m', 'peak_acceleration', 'peak_jerk'):
+        for key in ('peak_swing_rad', 'distance_m', 'stop_distance_m', 'peak_acceleration',
+                    'peak_jerk'):
             assert np.isfinite(m[key])
-        assert m['peak_swing_rad'] >= m['residual_swing_rad']
+        for key in ('residual_swing_rad', 'move_s', 'delay_s'):  # not shown by a move cut short
+            assert (m[key] is None) if m['cut_short'] else np.isfinite(m[key])
+        assert m['cut_short'] or m['peak_swing_rad'] >= m['residual_swing_rad']
+    assert not moves[-1]['cut_short']  # replay runs on until the kernel has settled
 
 
 def test_the_report_table_has_every_figure_with_units_in_line(tmp_path):
@@ -733,7 +736,8 @@ def test_an_operator_who_falls_silent_released_at_the_last_command(teleop, tmp_p
     for a, b in zip(full, moves, strict=True):
         assert b['operator_end_s'] == pytest.approx(a['operator_end_s'] - 0.05, abs=1e-9)
         assert b['start_s'] == a['start_s']
-        assert b['residual_swing_rad'] == a['residual_swing_rad']
+        assert b['cut_short'] == a['cut_short']
+        assert b['residual_swing_rad'] == a['residual_swing_rad'] or a['cut_short']
 
 
 @pytest.mark.parametrize(('pause_s', 'moves'), [(1.9, 1), (2.1, 2)])

@@ -15,7 +15,7 @@ from vib_smoother_ros.bags.scenarios import Scenario, _constant_length, _profile
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'config' / 'bridge_crane.yaml'
 COLUMNS = ['bag', 'shaper', 'cable_length_m', 'move', 'residual_swing_rad', 'peak_swing_rad',
-           'delay_s', 'settle_s', 'distance_m', 'error']
+           'delay_s', 'settle_s', 'distance_m', 'cut_short', 'error']
 
 
 def cli(*args):
@@ -64,7 +64,10 @@ def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus
         ('zz_damaged', 'zv', ''), ('zz_damaged', 'two-piece', '')]
     good, bad = rows[:6], rows[6:]
     assert all(not r['error'] and float(r['peak_swing_rad']) > 0 for r in good)
-    assert all('zz_damaged' in r['error'] and r['residual_swing_rad'] == '' for r in bad)
+    assert [r['cut_short'] for r in good] == ['false'] * 4 + ['true', 'false']  # (the two-piece's
+    # 9 s kernel had not brought the drive to rest when the second move began)
+    assert all('zz_damaged' in r['error'] and r['residual_swing_rad'] == r['cut_short'] == ''
+               for r in bad)
     zv, two_piece = (float(r['residual_swing_rad']) for r in rows[:2])
     assert two_piece < 0.1 * zv  # the grid really changed the smoother (the one-move bag)
     data = json.loads((tmp_path / 'one' / 'results.json').read_text())
@@ -78,7 +81,9 @@ def test_same_figures_on_every_executor_and_a_damaged_bag_is_an_error_row(corpus
     ('shapr=zv', 'shapr'), ('shaper=zv,bogus', 'bogus'), ('shaper', 'NAME=V1,V2'),
     ('vtol=-1', 'vtol'), ('shaper=zv,[1', '--grid'), ('shaper={a', '--grid'),
     ('axes=[linear.x]', 'single value'), ('shaper=1', '--grid shaper=1'),
-    ('shaper=zv,,zvd', 'an empty value')])
+    ('shaper=zv,,zvd', 'an empty value'), ('shaper=zv,two-piece,zv', 'zv is named twice'),
+    ('use_stamped=true,True', 'true is named twice'),
+    ('shapper=zv,two-piece', '--grid shapper=zv: shapper: unknown parameter')])
 def test_a_bad_grid_is_one_line_and_writes_nothing(corpus, tmp_path, grid, word):
     """Unknown names and bad values fail before any run: one line, exit 2, no output."""
     proc = in_process('sweep', corpus / 'one', '--params', CONFIG, '--grid', grid, '--output',
@@ -299,3 +304,33 @@ def test_max_gap_reaches_each_replay(corpus, tmp_path):
             rows = list(csv.DictReader(fh))
         assert rows[0]['error'].endswith(error)
         assert bool(rows[0]['error']) == bool(error)
+
+
+def test_a_move_cut_short_by_the_next_shows_no_delay_and_leaves_the_medians(tmp_path):
+    """Review finding: inching (pulses 3 s apart under a 9 s kernel) reported each move's delay
+    as the gap to the next pulse (2.49 s) and its residual from a 0.01 s window, and the sweep's
+    plot put every shaper at that one delay.  A move the next one begins before the drive came
+    to rest is ``cut_short``: no delay, settle or residual, left out of the medians, and named
+    under the report's table."""
+    from vib_smoother_ros.bags.replay import replay
+    from vib_smoother_ros.bags.report import format_report, report
+    from vib_smoother_ros.bags.sweep import summary
+
+    write_scenario(Scenario('inch', 'bridge_crane', 'two pulses', _profile(
+        12.0, (0.5, 1.0, 0, 0.3), (3.0, 3.5, 0, 0.3)), _constant_length(12.0, 5.0)), tmp_path)
+    proc = sweep(tmp_path / 'inch', tmp_path / 'out', '--workers', '1')
+    assert proc.returncode == 0, proc.stderr
+    with (tmp_path / 'out' / 'results.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r['shaper'], r['move'], r['cut_short']) for r in rows] == [
+        ('zv', '1', 'true'), ('zv', '2', 'false'), ('two-piece', '1', 'true'),
+        ('two-piece', '2', 'false')]
+    assert all(r['delay_s'] == r['settle_s'] == r['residual_swing_rad'] == '' for r in rows[::2])
+    delays = [float(r['delay_s']) for r in rows[1::2]]
+    assert delays[1] > delays[0] + 2.0  # the two-piece's longer kernel shows
+    medians = summary(json.loads((tmp_path / 'out' / 'results.json').read_text())['rows'],
+                      ['shaper', 'cable_length_m'])
+    assert [d for _, d, _ in medians] == delays
+    replay(tmp_path / 'inch', CONFIG, tmp_path / 'r', plant_model='bridge_crane')
+    assert '(move 1 cut short: the drive still moving when the next began' in format_report(
+        report(tmp_path / 'r'))

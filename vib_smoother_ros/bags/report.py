@@ -282,9 +282,15 @@ def format_report(rep: Report) -> str:
         lines.append('    move  ' + '  '.join(h for h, _, _ in columns) + '  reduction')
         reds = entry.get('reduction', [])
         for i, m in enumerate(entry['moves']):
-            red = f'{100 * reds[i]:.1f} %' if i < len(reds) else '-'
+            red = f'{_fmt(100 * reds[i], ".1f")} %' if i < len(reds) and not math.isnan(
+                reds[i]) else '-'
             cells = [_fmt(m[key], spec).rjust(len(h)) for h, key, spec in columns]
             lines.append(f'    {i + 1:4d}  ' + '  '.join(cells) + f'  {red:>9}')
+        cut = [str(i + 1) for i, m in enumerate(entry['moves']) if m['cut_short']]
+        if cut:
+            lines.append(f'    (move{"s" * (len(cut) > 1)} {", ".join(cut)} cut short: the drive '
+                         'still moving when the next began or the bag ended; no delay, settle or '
+                         'residual)')
     lines.append('  (d: m, or rad for a turning axis; coast: travel after the operator released; '
                  'travel: of the')
     lines.append('  move; peak acc and jerk: of the drive command; settle "-": not settled within '
@@ -330,8 +336,9 @@ def plot_report(rep: Report, path: str | Path) -> None:
         if not many:
             for m in r.moves:
                 ax_sw.annotate(f'{label}: residual {_fmt(m["residual_swing_rad"], ".3g")} '
-                               f'{r.swing_unit}, delay {m["delay_s"]:.1f} s, coast '
-                               f'{m["stop_distance_m"]:.2f}', xy=(m['rest_s'], 0.0),
+                               f'{r.swing_unit}, delay {_fmt(m["delay_s"], ".1f")} s, coast '
+                               f'{m["stop_distance_m"]:.2f} {"rad" if m["main_axis"] >= 3 else "m"}',
+                               xy=(m['rest_s'], 0.0),
                                xytext=(m['rest_s'], 0.0), fontsize=7, color=c,
                                rotation=0, ha='left', va='bottom' if j % 2 == 0 else 'top')
                 ax_cmd.axvspan(m['operator_end_s'], m['rest_s'], color=c, alpha=0.06)

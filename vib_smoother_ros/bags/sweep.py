@@ -122,9 +122,10 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             moves = report(out).summary['runs']['/']['moves']
         except RUN_ERRORS as err:  # (the scratch bag is named as what it is: the replayed bag)
             why = str(err).splitlines()[0].replace(str(out), f'{job.bag} (replayed)')
-            return [{**base, 'move': None, **dict.fromkeys(METRICS, math.nan), 'error': why}]
-    return [{**base, 'move': k, **{m: move[m] for m in METRICS}, 'error': ''}
-            for k, move in enumerate(moves, start=1)]
+            return [{**base, 'move': None, **dict.fromkeys(METRICS, math.nan), 'cut_short': None,
+                     'error': why}]
+    return [{**base, 'move': k, **{m: move[m] for m in METRICS}, 'cut_short': move['cut_short'],
+             'error': ''} for k, move in enumerate(moves, start=1)]
 
 
 @contextmanager
@@ -272,14 +273,15 @@ def ordered(results: dict[int, list[dict[str, Any]]]) -> list[dict[str, Any]]:
 def summary(rows: Sequence[dict[str, Any]], names: Sequence[str]
             ) -> list[tuple[tuple[Value, ...], float, float]]:
     """Per combination (in grid order): the median delay [s] and the median residual swing
-    [rad, or m] over every move of every bag that replayed."""
+    [rad, or m] over every move of every bag that replayed, but the moves cut short (the next
+    move began before the drive came to rest: they show neither)."""
     import numpy as np
 
     groups: dict[tuple[Value, ...], list[tuple[float, float]]] = {}
     for r in rows:
         key = tuple(r[n] for n in names)
         groups.setdefault(key, [])
-        if not r['error']:
+        if not r['error'] and not r['cut_short']:
             groups[key].append((r['delay_s'], r['residual_swing_rad']))
     return [(k, float(np.median([d for d, _ in v])), float(np.median([s for _, s in v])))
             for k, v in groups.items() if v]
@@ -302,6 +304,9 @@ def plot_pareto(rows: Sequence[dict[str, Any]], names: Sequence[str], png: str |
     points = summary(rows, names)
     front = pareto(points)
     fig, ax = plt.subplots(figsize=(8, 5.5))
+    if not points:
+        ax.text(0.5, 0.5, 'no move to plot: every run failed, or every move was cut short\n'
+                '(see results.csv)', transform=ax.transAxes, ha='center', va='center')
     ax.scatter([p[1] for p in points], [p[2] for p in points], color='tab:blue', zorder=2,
                label='combination (median over bags and moves)')
     ax.plot([p[1] for p in front], [p[2] for p in front], color='tab:orange', marker='o',

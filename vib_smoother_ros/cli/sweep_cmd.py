@@ -91,20 +91,31 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[Value]]]:
         if wrong:
             raise CliError(f'--grid {name}: {wrong[0]!r} is not a single value (a grid takes '
                            'numbers, strings or booleans)')
+        twice = [v for i, v in enumerate(parsed) if v in parsed[:i]]
+        if twice:  # (1 and 1.0, true and True are one value too)
+            raise CliError(f'--grid {name}: {_cell(twice[0])} is named twice (each combination '
+                           'would run twice)')
         grid.append((name, parsed))
     return grid
+
+
+def _cell(v: object) -> object:
+    """A value as the CSV and the messages give it: booleans as YAML and ``-p`` write them
+    (``true``), NaN and None empty."""
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    return '' if v is None or (isinstance(v, float) and math.isnan(v)) else v
 
 
 def _write(out: Path, rows: list[dict[str, Any]], names: list[str], meta: dict[str, Any],
            plot: bool) -> None:
     out.mkdir()
-    columns = ['bag', *names, 'move', *METRICS, 'error']
+    columns = ['bag', *names, 'move', *METRICS, 'cut_short', 'error']
     with (out / 'results.csv').open('w', newline='') as fh:
         w = csv.DictWriter(fh, columns, lineterminator='\n')
         w.writeheader()
         for r in rows:
-            w.writerow({k: '' if r[k] is None or (isinstance(r[k], float) and math.isnan(r[k]))
-                        else r[k] for k in columns})
+            w.writerow({k: _cell(r[k]) for k in columns})
     clean = [{k: None if isinstance(v, float) and math.isnan(v) else v for k, v in r.items()}
              for r in rows]
     (out / 'results.json').write_text(json.dumps({**meta, 'rows': clean}, indent=1) + '\n')
@@ -125,12 +136,15 @@ def run_sweep(args: argparse.Namespace) -> None:
         print(f'vib-smoother sweep: warning: {path}: not a bag, skipped', file=sys.stderr)
     todo = jobs(bags, grid, tuple(map(str, args.params)), args.plant, max_gap_s(args))
     smoother_from_files(args.params)  # the files' own errors name the file
-    for combo in {j.combo for j in todo}:  # bad names or values fail here, not in a worker
+    # bad names or values fail here, not in a worker: each value alone, then each combination
+    singles = [((name, v),) for name, values in grid for v in values]
+    for combo in [*singles, *dict.fromkeys(j.combo for j in todo)]:
         try:
             smoother_from_files(args.params, overrides=dict(combo))
         except (ParamsFileError, ConfigError) as err:
-            values = ' '.join(f'{k}={v}' for k, v in combo)
-            raise CliError(f'--grid {values}: {str(err).removeprefix("-p: ")}') from None
+            values = ' '.join(f'{k}={_cell(v)}' for k, v in combo)
+            why = str(err).removeprefix('-p: ').removeprefix('-p ')
+            raise CliError(f'--grid {values}: {why}') from None
     results: dict[int, list[dict[str, Any]]] = {}
     interrupted: KeyboardInterrupt | None = None
     died = ''

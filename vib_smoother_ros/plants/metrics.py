@@ -6,7 +6,10 @@ peak swing from rest for ``RESIDUAL_WINDOW_S`` (or until ``until``); ``peak_swin
 peak over the move and that window, so never below the residual; ``settle_s`` runs from rest until
 the swing stays below ``SETTLE_TOLERANCE``, NaN when it does not within the window;
 ``distance_m`` is the travel of the move and ``stop_distance_m`` the travel after the release,
-both along the axis that travelled furthest (m or rad), ``main_axis`` its index.
+both along the axis that travelled furthest (m or rad), ``main_axis`` its index.  A move whose
+drive command is still moving at its last sample (the next move began, or the record ended,
+before it came to rest) is ``cut_short``: its rest is that last sample, and its delay, settling
+time and residual, which it does not show, are NaN.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ class MoveMetrics:
     peak_acceleration: float
     peak_jerk: float
     main_axis: int
+    cut_short: bool
 
     def as_dict(self) -> dict[str, float]:
         """Plain dict (for JSON)."""
@@ -67,7 +71,8 @@ def move_metrics(t: FloatArray, command: FloatArray, t_swing: FloatArray, swing:
     mag = np.linalg.norm(cmd, axis=1)
     active = np.flatnonzero(mag > MOVING)
     last = int(active[-1]) if active.size else 0
-    rest = float(t[last + 1]) if last + 1 < t.size else float(t[-1])
+    cut = bool(active.size) and last + 1 >= t.size  # still moving at the last sample
+    rest = float(t[-1]) if cut else float(t[min(last + 1, t.size - 1)])
     start = float(t[active[0]]) if start_s is None and active.size else float(start_s or 0.0)
     op_end = float(t[last]) if operator_end_s is None else operator_end_s
     dt = np.diff(t)
@@ -92,15 +97,21 @@ def move_metrics(t: FloatArray, command: FloatArray, t_swing: FloatArray, swing:
     else:
         settle = math.nan  # still above the tolerance at the end of the window
     window = (ts >= start) & (ts < res_end)
+    residual = float(res.max()) if res.size else math.nan
     return MoveMetrics(
         start_s=start, operator_end_s=op_end, rest_s=rest,
-        residual_swing_rad=float(res.max()) if res.size else math.nan,
+        residual_swing_rad=math.nan if cut else residual,
         peak_swing_rad=float(sw[window].max()) if window.any() else math.nan,
-        settle_s=settle, move_s=rest - start, delay_s=rest - op_end, distance_m=dist,
-        stop_distance_m=coast, peak_acceleration=float(np.abs(acc).max()) if acc.size else 0.0,
-        peak_jerk=float(np.abs(jerk).max()) if jerk.size else 0.0, main_axis=main)
+        settle_s=math.nan if cut else settle, move_s=math.nan if cut else rest - start,
+        delay_s=math.nan if cut else rest - op_end, distance_m=dist, stop_distance_m=coast,
+        peak_acceleration=float(np.abs(acc).max()) if acc.size else 0.0,
+        peak_jerk=float(np.abs(jerk).max()) if jerk.size else 0.0, main_axis=main,
+        cut_short=cut)
 
 
 def reduction(unshaped: float, shaped: float) -> float:
-    """Fraction of the unshaped residual swing removed (1.0 = all of it)."""
+    """Fraction of the unshaped residual swing removed (1.0 = all of it); NaN when either
+    residual is (a move cut short)."""
+    if math.isnan(unshaped) or math.isnan(shaped):
+        return math.nan
     return 1.0 - shaped / unshaped if unshaped > 0.0 else 0.0
