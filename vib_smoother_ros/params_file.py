@@ -125,14 +125,15 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
     """
     by_name = {s.name: s for s in specs}
     known = set(by_name) | set(extra_known) | ROS_RESERVED
+    valid = ', '.join(sorted(set(by_name) | set(extra_known)))
     out = Loaded()
     origin: dict[str, str] = {}
     for path in files:
         sections = read(path)
         if not any(_applies(section, node, namespace)[0] for section, _ in sections):
             out.warnings.append(f'{path}: no section applies to {node} (sections: '
-                                f'{", ".join(s for s, _ in sections) or "none"}); its '
-                                'parameters keep their defaults')
+                                f'{", ".join(s for s, _ in sections) or "none"}): nothing '
+                                'in it is read')
         for section, params in sections:
             applies, own = _applies(section, node, namespace)
             if not applies:
@@ -140,7 +141,7 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
             for key, value in params.items():
                 if key not in known:
                     msg = (f'{path}: unknown parameter {key!r} in section {section!r}; valid: '
-                           f'{", ".join(sorted(by_name))}')
+                           f'{valid}')
                     if own:
                         raise ParamsFileError(msg)
                     out.warnings.append(msg + f' (ignored: {section} applies to other nodes too)')
@@ -149,8 +150,7 @@ def load(files: Sequence[str | Path], specs: Iterable[ParamSpec], *, node: str,
                 origin[key] = f'{path} ({section})'
     for key, value in (overrides or {}).items():
         if key not in known:
-            raise ParamsFileError(f'-p {key}: unknown parameter; valid: '
-                                  f'{", ".join(sorted(by_name))}')
+            raise ParamsFileError(f'-p {key}: unknown parameter; valid: {valid}')
         out.values[key] = value  # type: ignore[assignment]
         origin[key] = '-p'
     for key, value in list(out.values.items()):

@@ -419,8 +419,8 @@ def test_a_params_file_without_the_smoother_is_said(tmp_path, content, sections)
     params = tmp_path / 'p.yaml'
     params.write_text(content)
     _, _, warnings = smoother_from_files([params])
-    assert warnings == [f'{params}: no section applies to smoother (sections: {sections}); its '
-                        'parameters keep their defaults']
+    assert warnings == [f'{params}: no section applies to smoother (sections: {sections}): '
+                        'nothing in it is read']
     _, _, warnings = smoother_from_files([ROOT / 'config' / 'bridge_crane.yaml'])
     assert warnings == []
 
@@ -832,3 +832,16 @@ def test_a_bag_with_a_command_topic_but_no_messages_is_one_line(tmp_path):
     assert 'no /cmd_vel messages' in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / 'out').exists()
+
+
+def test_an_unknown_plant_key_lists_the_model_parameters_among_the_valid(tmp_path):
+    """Review finding: a typo in a ``plant:`` section (``hook_ofset_m``) was refused with a list
+    of the node's own parameters only, without ``hook_offset_m`` or any other model parameter."""
+    from vib_smoother_ros.params_file import ParamsFileError
+    from vib_smoother_ros.plants.settings import plant_from_files
+
+    params = tmp_path / 'p.yaml'
+    params.write_text('plant:\n  ros__parameters:\n    model: bridge_crane\n    hook_ofset_m: 0.6\n')
+    with pytest.raises(ParamsFileError, match="unknown parameter 'hook_ofset_m'") as err:
+        plant_from_files([params])
+    assert 'hook_offset_m' in str(err.value).split('valid: ')[1].split(', ')
