@@ -560,3 +560,21 @@ def test_a_hoist_stopped_dead_at_the_limit_is_planned_in_bounded_time(monkeypatc
         assert max(sizes, default=0) < 100_000, k
     assert d.stats.faults == 0
     assert sizes  # the look-ahead ran
+
+
+def test_a_run_from_a_wall_clock_stamp_shapes_as_one_from_zero():
+    """Review finding: the plant's initial state was fed as a length measurement stamped 0, so a
+    replay of a bag stamped in wall-clock time (1.7e18 ns) began with that length stale: its
+    first increments were spread by the robust fallback design (0.09 Hz), with a WARN.  The
+    same commands from any start give the same output."""
+    from vib_smoother_ros.engine.driver import full_speed_move, run_commands
+    from vib_smoother_ros.plants.registry import make_plant
+
+    cmds = full_speed_move(0, 0.5, 2.0, 1.0, 100.0)
+    cfg = SmootherConfig.from_mapping({'cable_length_m': 6.0, 'length_timeout_s': 1.0})
+    runs = []
+    for start in (0, 1_700_000_000_000_000_000):
+        d = Driver(cfg, plant=make_plant('bridge_crane', {'cable_length_m': 5.0}))
+        runs.append(run_commands(d, cmds, start_ns=start).command)
+        assert not d.engine.status().axes[0].fallback
+    assert np.array_equal(runs[0], runs[1])

@@ -167,8 +167,6 @@ class Driver:
         self._tick_index = 0
         self._refused = (0, 0)
         self._recent: dict[str, tuple[int, str]] = {}
-        if plant is not None and self.x is not None:
-            self._feed_plant(0, self.x)
 
     @property
     def config(self) -> SmootherConfig:
@@ -299,6 +297,8 @@ class Driver:
         period = self._period_ns
         if self._next_ns is None or self._last_ns is None:
             self._next_ns = now_ns
+            if self.x is not None:  # the plant's initial state: measured at the first tick
+                self._feed_plant(now_ns, self.x)
         elif now_ns < self._last_ns:
             st.clock_jumps += 1
             self._warn(now_ns, f'clock jumped back {(self._last_ns - now_ns) / NS_PER_S:.3g} s')
