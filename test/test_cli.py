@@ -287,6 +287,27 @@ def _bag_of_rows(path, rows):
     return t0
 
 
+def test_simulate_samples_the_swing_between_sparse_rows_and_takes_a_repeated_time(tmp_path):
+    """Review findings: a log of the changes only (t = 0, 1, 10, 40 s) gave the state at those
+    four rows, an eighth of the peak swing of the same command at 100 Hz; and a time given twice
+    ended in a traceback (a state list shorter than the rows).  The state is sampled at least
+    every 10 ms between rows, and of rows with one time the last holds."""
+    sparse, dense, twice = tmp_path / 's.csv', tmp_path / 'd.csv', tmp_path / 't.csv'
+    header = 't,linear.x'
+    write_log(sparse, [(0, 0.0), (1, 1.0), (10, 0.0), (40, 0.0)], header)
+    write_log(dense, [(k / 100, 1.0 if 100 <= k < 1000 else 0.0) for k in range(4001)], header)
+    write_log(twice, [(0, 0.0), (1, 0.0), (1, 1.0), (10, 0.0), (40, 0.0)], header)
+    peaks = []
+    for src in (sparse, dense, twice):
+        out = tmp_path / f'{src.stem}_state.csv'
+        run('simulate', 'bridge_crane', '--input', src, '--output', out)
+        data = read_csv(out)
+        assert np.all(np.diff(data['t']) <= 0.01 + 1e-12)
+        peaks.append(data['swing'].max())
+    assert peaks[0] == pytest.approx(peaks[1], rel=1e-6)  # was 0.0177 against 0.142
+    assert peaks[2] == peaks[0]
+
+
 @pytest.mark.parametrize('config', CONFIGS, ids=lambda p: p.stem)
 def test_filter_params_gives_the_replays_samples(tmp_path, config):
     """filter --params and replay --params (no plant) over the same commands: the same output

@@ -7,7 +7,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
@@ -104,25 +104,42 @@ def plant_from_args(args: argparse.Namespace) -> Plant:
     return make_plant(args.plant, values)
 
 
+MAX_SAMPLE_S: Final = 0.01  # the state is sampled at least this often between rows [s]
+
+
 def _run_log(plant: Plant, path: str, gap_s: float
              ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-    """Times, commands and states of the plant over a command log (zero-order hold), refusing a
-    gap between rows over ``gap_s`` [s] (a log in nanoseconds would simulate for decades)."""
+    """Times, commands and states of the plant over a command log, each row's command held
+    until the next row (zero-order hold), refusing a gap between rows over ``gap_s`` [s] (a log in
+    nanoseconds would simulate for decades).  The state is sampled at every row and at least
+    every ``MAX_SAMPLE_S`` between rows: a log of the changes only (t = 0, 1, 10 s) showed an
+    eighth of the peak swing, sampled where it happened to be small.  Of rows with one time, the
+    last holds (its command is the one played)."""
     t: list[float] = []
     cmd: list[list[float]] = []
+    xs: list[np.ndarray] = []
     x = plant.initial_state()
-    xs = [x]
     for _, row in csvlog.rows(path, max_gap_s=gap_s):
-        if t and row['t'] > t[-1]:
-            x = step(plant, t[-1] - t[0], x, np.asarray(cmd[-1]), row['t'] - t[-1])
-            xs.append(x)
-        elif t:
-            xs[-1] = x
+        c = [row.get(a, 0.0) for a in AXES]
+        if t and row['t'] == t[-1]:
+            cmd[-1] = c
+            continue
+        if t:
+            t0, held = t[-1], cmd[-1]
+            n = max(1, math.ceil((row['t'] - t0) / MAX_SAMPLE_S - 1e-9))
+            h = (row['t'] - t0) / n
+            for k in range(n):
+                x = step(plant, t0 + k * h - t[0], x, np.asarray(held), h)
+                if k < n - 1:
+                    t.append(t0 + (k + 1) * h)
+                    cmd.append(held)
+                    xs.append(x)
         t.append(row['t'])
-        cmd.append([row.get(a, 0.0) for a in AXES])
+        cmd.append(c)
+        xs.append(x)
     if not t:
         raise CliError(f'{path}: no data rows')
-    return np.array(t), np.array(cmd), xs[:len(t)]
+    return np.array(t), np.array(cmd), xs
 
 
 def run_simulate(args: argparse.Namespace) -> None:
