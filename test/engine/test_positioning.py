@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.moves import exact_sum, trapezoid, trapezoid_duration_s
-from vib_smoother_ros.engine.smoother import CommandSmoother
+from vib_smoother_ros.engine.smoother import CORRECTION_DONE, CommandSmoother
 from vib_smoother_ros.shaping.designs import SHAPERS
 
 P = 10_000_000
@@ -182,9 +182,9 @@ def test_soft_limit_holds_a_full_speed_approach():
 def test_a_debt_paid_after_the_release_stays_inside_the_soft_limit(debt, sign):
     """Review finding: a debt run up during travel (the speed limit lowered, a hoist from 12 m to
     5 m: the kernel's delay shortens) cannot be paid while the operator holds the speed limit,
-    so the correction pays it after the release -- also where the soft limit held the command:
-    the axis ended 0.56 m past a limit at 30 m.  The part that would cross the limit (less the
-    margin) is forgiven."""
+    so the correction pays it later -- also where the soft limit held the command: the axis
+    ended 0.56 m past a limit at 30 m after the release.  The part that would cross the limit
+    (less the margin) is forgiven."""
     eng = engine(shaper='two-piece', cable_length_m=12.0 if debt == 'hoisted up' else 5.0,
                  soft_limits='linear.x=-30.0:30.0', soft_limit_margin=0.05,
                  max_length_rate_mps=50.0)
@@ -193,13 +193,57 @@ def test_a_debt_paid_after_the_release_stays_inside_the_soft_limit(debt, sign):
         eng.set_length(400 * P, 5.0)
     else:
         eng.reconfigure(eng.config.replace(max_velocity=(0.6,) + (1.0,) * 5))
-    held = run_with_feedback(eng, 5600, operator=sign, start=400)
+    held = run_with_feedback(eng, 1500, operator=sign, start=400)
+    assert abs(eng.status().axes[0].distance_shift) > 0.1  # a debt, the speed limit held
+    held = np.concatenate([held, run_with_feedback(eng, 4100, operator=sign, start=1900)])
     assert eng.status().axes[0].holding
-    assert abs(eng.status().axes[0].distance_shift) > 0.01  # a debt at the release
     rest = run_with_feedback(eng, 6000, operator=0.0, start=6000)
     assert eng.idle
     assert max(abs(held).max(), abs(rest).max()) <= 30.0 - 0.05 + 1e-9
     assert abs(rest[-1]) > 29.9  # the debt was paid up to the limit
+
+
+@pytest.mark.parametrize(('config', 'change'), [
+    ({'shaper': 'mzv', 'cable_length_m': 1.7, 'max_length_rate_mps': 50.0,
+      'soft_limits': 'linear.x=-1.0:2.0'}, {'length': 9.042}),
+    ({'shaper': 'zv', 'cable_length_m': 3.87, 'soft_limits': 'linear.x=-5.8:5.4'},
+     {'shaper': 'two-piece'}),
+    ({'shaper': 'mzv', 'cable_length_m': 7.25, 'mode': 'bypass',
+      'soft_limits': 'linear.x=-4.5:3.092'}, {'mode': 'shaping'}),
+], ids=['cable lengthened', 'longer shaper', 'bypass to shaping'])
+def test_a_stop_lengthened_near_the_soft_limit_comes_back_inside(config, change):
+    """Review finding (a seeded search): a change that lengthens the stop at speed near the
+    limit (a longer cable, a longer shaper, shaping turned on) put the predicted stop past it.
+    The hold stopped the correction that would have paid the debt back (and bypass to shaping
+    forgave it), so the axis rested 0.75-1.1 m past the limit while the lever pushed on.  The
+    stop cannot fit any more, but the debt is paid back and the axis ends inside."""
+    eng = engine(**{'max_velocity': (2.0,) * 6, **config})
+    hi = eng.config.travel_limits[0][1] - eng.config.soft_limit_margin
+    at = {'length': 269, 'shaper': 579, 'mode': 400}[next(iter(change))]
+    speed = {'length': 1.68, 'shaper': 2.0, 'mode': 1.668}[next(iter(change))]
+    run_with_feedback(eng, at, operator=speed)
+    if 'length' in change:
+        eng.set_length(at * P, change['length'])
+    else:
+        eng.reconfigure(eng.config.replace(**change))
+    x = run_with_feedback(eng, 6000 - at, operator=speed, start=at)
+    assert eng.status().axes[0].holding
+    assert x[-1] <= hi + 2 * CORRECTION_DONE  # was 0.75, 1.1 and 1.03 m past
+    assert np.ptp(x[-200:]) < 1e-9  # at rest there
+
+
+@pytest.mark.parametrize(('config', 'limit'), [
+    ({'shaper': 'two-piece'}, 1.0),
+    ({'mode': 'bypass', 'max_velocity': (2.0,) * 6, 'max_acceleration': (1.0,) * 6}, 1.98)],
+    ids=['two-piece', 'bypass'])
+def test_an_accelerating_approach_stops_inside_the_margin(config, limit):
+    """Review finding: the hold looked one tick ahead at the speed alone, but an accelerating
+    input also lengthens its ramp, so an approach from rest close to the limit ended 2 mm past
+    the margin."""
+    eng = engine(**config, soft_limits=f'linear.x=-10.0:{limit}')
+    x = run_with_feedback(eng, 3000, operator=config.get('max_velocity', (1.0,))[0])
+    assert eng.status().axes[0].holding
+    assert x.max() <= limit - eng.config.soft_limit_margin + 1e-9  # was 2.2 mm and 2.1 mm past
 
 
 @pytest.mark.parametrize(('call', 'value', 'feedback', 'why'), [

@@ -469,7 +469,7 @@ class CommandSmoother:
         warp = self._look and i in self._warpable
         limits = cfg.travel_limits[i]
         if limits is not None and not math.isnan(ax.offset) and target != 0.0:
-            ax.hold = self._beyond_limit(ax, limits, target)
+            ax.hold = self._beyond_limit(ax, limits, target, vmax, amax)
             if ax.hold:
                 target = 0.0
                 self._cancel_move(ax)
@@ -536,16 +536,40 @@ class CommandSmoother:
             # the move began unshaped (bypass, shaper none, the axis not shaped), so the kernel's
             # delay x the speed in flight, which its stop now adds, is a debt run up while
             # nothing shaped: forgiven (README, Positioning).  Paid, it slowed a held 1.0 m/s to
-            # 0.31 m/s for seconds after a switch from bypass to shaping.
-            ax.forgive()
+            # 0.31 m/s for seconds after a switch from bypass to shaping.  Not the part that
+            # leaves the stop past a soft limit: paid back, it brings the stop inside again.
+            self._forgive_inside(ax, limits)
         return ax.out
 
-    def _beyond_limit(self, ax: _Axis, limits: tuple[float, float], target: float) -> bool:
+    def _forgive_inside(self, ax: _Axis, limits: tuple[float, float] | None) -> None:
+        """Forgive the debt (:meth:`_Axis.forgive`) but the part that leaves the predicted stop
+        past a soft limit (less the margin): a kernel taking over an axis at speed near a limit
+        adds its delay x the speed to the stop, and forgiven, that carried the axis 1.03 m past
+        the limit."""
+        keep = 0.0
+        if limits is not None and not math.isnan(ax.offset) and ax.shift != 0.0:
+            stop = self._stop_position(ax)
+            margin = self.config.soft_limit_margin
+            over = stop - (limits[1] - margin) if ax.shift > 0.0 else limits[0] + margin - stop
+            keep = math.copysign(min(max(over, 0.0), abs(ax.shift)), ax.shift)
+        ax.err -= ax.shift - keep
+        ax.shift = keep
+
+    def _beyond_limit(self, ax: _Axis, limits: tuple[float, float], target: float,
+                      vmax: float, amax: float) -> bool:
         """True when holding ``target``'s direction one more tick would carry the predicted stop
-        past the soft limit on that side (less the margin)."""
+        past the soft limit on that side (less the margin).
+
+        One tick moves the stop by the speed, and by what a faster input adds to its ramp: with
+        the input ``w`` taking the step to ``w'``, ``(w' + R(w') - R(w)) dt``, ``R`` the ramp's
+        moment (:func:`_ramp_moment`); the speed alone let an accelerating approach end 2 mm
+        past the margin."""
         margin = self.config.soft_limit_margin
-        nxt = self._stop_position(ax) + max(abs(ax.w), abs(target)) * self._dt * math.copysign(
-            1.0, target)
+        sign = math.copysign(1.0, target)
+        w = ax.w
+        w_next = w + min(max(sign * min(abs(target), vmax) - w, -amax), amax)
+        grows = sign * (w_next + _ramp_moment(w_next, amax) - _ramp_moment(w, amax))
+        nxt = self._stop_position(ax) + sign * self._dt * max(abs(w), abs(target), grows)
         if target > 0.0:
             return nxt > limits[1] - margin
         return nxt < limits[0] + margin
@@ -559,7 +583,7 @@ class CommandSmoother:
         run up by retunes while the operator reversed drove the axis 0.35-0.77 m/s backwards
         while the operator held 0.87 m/s forwards."""
         want = 0.0
-        if self.config.conserve_distance and kernel is not None and not stopping and not ax.hold:
+        if self.config.conserve_distance and kernel is not None and not stopping:
             debt = self._payable(ax, limits)
             if abs(debt) > CORRECTION_DONE:
                 lo = -vmax - ax.u if ax.u <= 0.0 else -ax.u
