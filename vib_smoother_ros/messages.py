@@ -41,6 +41,7 @@ STOP_POSITION: Final = 'stop_position'
 DIAGNOSTICS: Final = '/diagnostics'
 JOINT_STATES: Final = 'joint_states'
 CABLE_LENGTH: Final = 'cable_length'
+PLANT_CABLE_LENGTH: Final = '/plant/cable_length'  # an offline replay's plant (beside the input)
 CABLE_LENGTH_2: Final = 'cable_length_2'
 COMMAND: Final = 'cmd_vel'
 ESTOP: Final = 'estop'

@@ -13,7 +13,7 @@ from vib_smoother_ros import codec
 from vib_smoother_ros.bags.commissioning import START_NS as T0
 from vib_smoother_ros.bags.commissioning import commissioning_bag
 from vib_smoother_ros.bags.identify import IdentifyError, identify
-from vib_smoother_ros.bags.io import open_writer
+from vib_smoother_ros.bags.io import iter_messages, open_writer
 from vib_smoother_ros.engine.settings import smoother_from_files
 from vib_smoother_ros.plants.base import modes
 from vib_smoother_ros.plants.registry import PLANT_NAMES, make_plant
@@ -337,3 +337,23 @@ def test_a_swing_faster_than_a_pendulum_of_its_one_length_keeps_its_frequency():
     ident = _combine(segments)
     assert (ident.tuning, ident.frequency_hz, ident.rigging_offset_m) == ('frequency', 0.3, None)
     assert 'does not follow the cable length' in ident.notes[0]
+
+
+def test_a_replay_is_identified_from_its_plants_cable(crane_bag, tmp_path):
+    """Review finding: a bag replayed with a plant keeps the recorded ``/cable_length`` beside
+    the plant's ``/plant/cable_length``, and identify read the recorded one, though the swing is
+    the plant's: a rigging offset of 1.28 m for 0.6.  The plant's cable is read by default."""
+    from vib_smoother_ros.messages import PLANT_CABLE_LENGTH
+
+    bag, _ = crane_bag
+    messages = []
+    for m in iter_messages(bag):
+        if m.topic == '/cable_length':  # the plant's, and a recorded one 3 m longer
+            messages.append((PLANT_CABLE_LENGTH, m.msgtype, m.stamp_ns, m.data))
+            m = m._replace(data=codec.float64(codec.read_float64(m.data) + 3.0))
+        messages.append((m.topic, m.msgtype, m.stamp_ns, m.data))
+    replayed = _bag(tmp_path / 'replayed', messages)
+    truth = identify([bag])
+    got = identify([replayed])
+    assert got.rigging_offset_m == truth.rigging_offset_m
+    assert identify([replayed], length_topic='/cable_length').rigging_offset_m < 0.0  # named

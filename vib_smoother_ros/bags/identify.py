@@ -44,6 +44,7 @@ from scipy.signal import lfilter
 
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, bag_topics, iter_messages, within_gap
+from vib_smoother_ros.messages import PLANT_CABLE_LENGTH
 from vib_smoother_ros.plants.metrics import move_metrics
 from vib_smoother_ros.shaping.modefit import fit_free_swing, fitted
 from vib_smoother_ros.shaping.tuning import double_pendulum_hz
@@ -55,7 +56,7 @@ if TYPE_CHECKING:
 
     from vib_smoother_ros.types import FloatArray
 
-DEFAULT_LENGTH_TOPIC: Final = '/cable_length'  # read when the bag has it
+DEFAULT_LENGTH_TOPIC: Final = '/cable_length'  # read when the bag has it (and no plant's)
 SETTLE_S: Final = 0.25  # after a command change, the drives settle (5 x a 0.05 s velocity loop)
 MIN_SEGMENT_S: Final = 4.0  # shortest stretch of steady command worth fitting [s]
 LENGTH_STEADY_M: Final = 0.05  # the cable may wander this much (+0.5 %) within a segment
@@ -161,8 +162,12 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
                  max_gap_s: float = MAX_GAP_S) -> _Signals:
     """Stream one bag's swing, length, drive and operator commands into arrays.
 
-    ``length_topic`` None reads ``/cable_length`` if the bag has it (a machine without a cable
-    has none); a named one must be there.  A gap between messages longer than ``max_gap_s``
+    ``length_topic`` None reads the cable of the plant of an offline replay
+    (``/plant/cable_length``) if the bag has it, the swing in it being that plant's, else
+    ``/cable_length`` if the bag has it (a machine without a cable has none); a named one must
+    be there.  (A replayed bag keeps the recorded lengths beside the plant's, which may differ:
+    the plant hoists within the config's limits, and after identify read the recorded ones it
+    gave a rigging offset of 1.28 m for 0.6.)  A gap between messages longer than ``max_gap_s``
     [s] is refused (the rating's grid spans the recording: a wild stamp 10^7 s on asked for
     gigabytes).
 
@@ -176,7 +181,8 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
     """
     topics = bag_topics(bag)
     if length_topic is None:
-        length_topic = DEFAULT_LENGTH_TOPIC
+        length_topic = (PLANT_CABLE_LENGTH if PLANT_CABLE_LENGTH in topics
+                        else DEFAULT_LENGTH_TOPIC)
     elif length_topic not in topics:
         raise IdentifyError(f'{bag}: no length topic {length_topic} (has {", ".join(topics)})')
     if length_topic in topics and topics[length_topic] != codec.FLOAT64:

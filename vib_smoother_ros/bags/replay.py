@@ -127,7 +127,8 @@ def replay(in_bag: str | Path, params: str | Path | Sequence[str | Path], out_ba
             if tick.plant is not None and plant is not None:
                 for topic, kind, stamp, data in messages.plant_messages(
                         plant, tick.plant.x, tick.command, tick.plant.stamp_ns):
-                    name = '/plant/cable_length' if topic == messages.CABLE_LENGTH else f'/{topic}'
+                    name = (messages.PLANT_CABLE_LENGTH if topic == messages.CABLE_LENGTH
+                            else f'/{topic}')
                     w.write(name, kind, stamp, data)
 
         copied = {f'/{t}' for t in messages.INPUTS} - ({'/joint_states'} if plant else set())

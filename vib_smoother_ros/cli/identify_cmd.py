@@ -39,8 +39,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help='swing: sensor_msgs/JointState (joint, default swing_x for linear.x), '
                    'std_msgs/Float64 [rad] or sensor_msgs/Imu (default /joint_states)')
     p.add_argument('--length-topic', metavar='TOPIC',
-                   help='cable length, std_msgs/Float64 [m] (default /cable_length, if the bag '
-                   'has it)')
+                   help='cable length, std_msgs/Float64 [m] (default: a replay\'s '
+                   '/plant/cable_length, else /cable_length, if the bag has it)')
     p.add_argument('--command-topic', metavar='TOPIC',
                    help='drive command, Twist (default /cmd_vel_smoothed, else /cmd_vel)')
     p.add_argument('--axis', default='linear.x', choices=AXES,
