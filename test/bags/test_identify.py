@@ -357,3 +357,16 @@ def test_a_replay_is_identified_from_its_plants_cable(crane_bag, tmp_path):
     got = identify([replayed])
     assert got.rigging_offset_m == truth.rigging_offset_m
     assert identify([replayed], length_topic='/cable_length').rigging_offset_m < 0.0  # named
+
+
+def test_a_noiseless_single_pendulum_has_no_second_mode(tmp_path):
+    """Review finding: on a simulated swing without noise the standard errors have no floor, and
+    a pendulum's third harmonic (6e-5 of its swing) counted as a second mode: a single pendulum
+    came out a double one, with a rigging of 1.8 m and its real 0.6 m offset lost."""
+    params = {'cable_length_m': 6.0, 'hook_offset_m': 0.6, 'planar': True}
+    bag = commissioning_bag(tmp_path / 'bag', 'bridge_crane', params, lengths=[6.0, 9.0],
+                            swing_noise=0.0, length_noise_m=0.0)
+    ident = identify([bag])
+    assert ident.tuning == 'pendulum'
+    assert all(s.second_frequency_hz is None for s in ident.segments)
+    assert ident.rigging_offset_m == pytest.approx(0.6, abs=0.005)

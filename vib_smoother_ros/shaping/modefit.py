@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 MIN_PERIODS: Final = 2.5  # a fit needs this many periods of the mode it found
 MIN_SNR: Final = 20.0  # amplitude over its standard error for the first mode to count
 MIN_SNR_SECOND: Final = 6.0  # the same for a second mode (white noise: never, by far)
+MIN_SECOND_RATIO: Final = 0.005  # and its amplitude this share of the first's at least
 DECAY_GUESS: Final = 0.3  # first guess of an aperiodic decay rate, times the mode's omega_d
 POINTS_PER_PERIOD: Final = 40  # a segment is fitted on block means, this many a first period
 
@@ -191,7 +192,10 @@ def fit_free_swing(t: FloatArray, y: FloatArray) -> dict[str, float] | None:
         p2, sd2, coef2, coef2_sd, _ = fit_modes(t, y, [(sigma, wd), (0.01 * w2, w2)], decays)
         amp2 = math.hypot(coef2[3], coef2[4])
         amp2_sd = math.hypot(coef2_sd[3], coef2_sd[4]) / math.sqrt(2)
-        if amp2 >= MIN_SNR_SECOND * amp2_sd and p2[3] > 1.2 * p2[1]:
+        # on a record without noise the standard error is no floor: a simulated pendulum's
+        # third harmonic (6e-5 of the first mode) counted, and a single pendulum was identified
+        # as a double one; a double pendulum's second mode is 2-4 % of its first
+        if amp2 >= max(MIN_SNR_SECOND * amp2_sd, MIN_SECOND_RATIO * amp) and p2[3] > 1.2 * p2[1]:
             out.update(_mode(p2[0], p2[1], sd2[:2], amp))
             second = _mode(p2[2], p2[3], sd2[2:4], amp2)
             out['second_frequency_hz'] = second['frequency_hz']
