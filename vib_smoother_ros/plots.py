@@ -84,7 +84,7 @@ def plot_identification(ident: Identification, path: str, *, segments_shown: int
                   f', second mode {seg.second_frequency_hz:.4f} Hz')
         ax.set_title(f'{seg.t_start_s:.1f} s{where}: {seg.frequency_hz:.4f} Hz, '
                      f'zeta {seg.damping_ratio:.4f}{second}', fontsize=9)
-        ax.set_ylabel('swing')
+        ax.set_ylabel('swing [as recorded]')
         ax.grid(alpha=0.3)
         if i == 0:
             ax.legend(fontsize=8, loc='upper right')

@@ -35,7 +35,7 @@ import numpy as np
 
 from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages
-from vib_smoother_ros.plants.base import swing_of
+from vib_smoother_ros.plants.base import swing_of, swing_unit
 from vib_smoother_ros.plants.metrics import MOVING, move_metrics, reduction
 from vib_smoother_ros.types import AXES, NS_PER_S
 
@@ -222,7 +222,7 @@ def report(path: str | Path, *, progress: Callable[[float], None] | None = None)
                 except KeyError:
                     raise BagError(f'{path}: {m.topic} carries no swing joint (swing_x, '
                                    'tip_deflection or wall_elevation)') from None
-                run.swing_unit = 'rad' if 'swing_x' in joints else 'm'
+                run.swing_unit = swing_unit(joints)
                 run.sw_t.append(t)
                 run.sw.append(sw)
                 signed = joints.get('swing_x', joints.get('tip_deflection',

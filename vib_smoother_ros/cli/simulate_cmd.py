@@ -34,7 +34,7 @@ from vib_smoother_ros.engine.config import SmootherConfig
 from vib_smoother_ros.engine.driver import Driver
 from vib_smoother_ros.engine.moves import trapezoid, trapezoid_duration_s
 from vib_smoother_ros.params_file import parse_value
-from vib_smoother_ros.plants.base import modes
+from vib_smoother_ros.plants.base import modes, swing_unit
 from vib_smoother_ros.plants.registry import PLANT_NAMES, make_plant, plant_def
 from vib_smoother_ros.plants.settings import plant_from_files
 from vib_smoother_ros.plants.simulate import step
@@ -68,7 +68,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     p = sub.add_parser('move', help='the command the node sends for a move_by, as a CSV')
     p.add_argument('--distance', type=float, required=True, metavar='D',
-                   help='displacement [m or rad]')
+                   help='displacement along linear.x [m]')
     add_design_arguments(p, shaper=False)
     p.add_argument('--shaper', required=True, help='shaper or smoother (as for design)')
     p.add_argument('--max-velocity', type=float, required=True, metavar='V',
@@ -172,10 +172,11 @@ def run_simulate(args: argparse.Namespace) -> None:
         if args.plot:  # inside: a plot that fails keeps the CSV from being written too
             from vib_smoother_ros.plots import plot_runs
 
-            write_plot(args.plot, lambda path: plot_runs(runs, str(path), title=plant.name),
+            write_plot(args.plot, lambda path: plot_runs(runs, str(path), title=plant.name,
+                                                           swing_unit=swing_unit(names)),
                        overwrite=args.overwrite, inputs=inputs)
     print(f'{plant.name}: {len(t)} samples over {t[-1] - t[0]:.3g} s, peak swing '
-          f'{float(runs[0][3].max()):.4g}; state written to {args.output}')
+          f'{float(runs[0][3].max()):.4g} {swing_unit(names)}; state written to {args.output}')
     if args.plot:
         print(f'plot written to {args.plot}')
 
@@ -249,7 +250,7 @@ def run_move(args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(out))
     else:
-        print(f'move of {args.distance:g}: {out["distance_m"]:.6f} travelled in '
+        print(f'move of {args.distance:g} m: {out["distance_m"]:.6f} m travelled in '
               f'{out["duration_s"]:.3f} s (trapezoid {out["trapezoid_s"]:.3f} s + kernel '
-              f'{out["kernel_s"]:.3f} s); peak {out["peak_velocity"]:.4g} /s, '
-              f'{out["peak_acceleration"]:.4g} /s^2; written to {args.output}')
+              f'{out["kernel_s"]:.3f} s); peak {out["peak_velocity"]:.4g} m/s, '
+              f'{out["peak_acceleration"]:.4g} m/s^2; written to {args.output}')

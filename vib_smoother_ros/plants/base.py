@@ -24,11 +24,17 @@ from vib_smoother_ros.plants import kernels
 from vib_smoother_ros.plants.kernels import BAUMGARTE_PER_S
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Iterable, Mapping
 
     from vib_smoother_ros.types import FloatArray
 
 Joints = dict[str, tuple[float, float]]  # joint name -> (position, velocity)
+
+
+def swing_unit(names: Iterable[str]) -> str:
+    """The unit of :func:`swing_of` for joints of these names: rad for a pendulum angle, m for
+    a link's tip deflection or a tank's wall elevation."""
+    return 'rad' if 'swing_x' in names else 'm'
 
 
 def swing_of(positions: Mapping[str, float]) -> float:
