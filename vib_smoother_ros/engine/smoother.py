@@ -548,12 +548,16 @@ class CommandSmoother:
         the limit."""
         keep = 0.0
         if limits is not None and not math.isnan(ax.offset) and ax.shift != 0.0:
-            stop = self._stop_position(ax)
-            margin = self.config.soft_limit_margin
-            over = stop - (limits[1] - margin) if ax.shift > 0.0 else limits[0] + margin - stop
+            over = self._past_limit(limits, self._stop_position(ax), ax.shift)
             keep = math.copysign(min(max(over, 0.0), abs(ax.shift)), ax.shift)
         ax.err -= ax.shift - keep
         ax.shift = keep
+
+    def _past_limit(self, limits: tuple[float, float], position: float, side: float) -> float:
+        """How far ``position`` lies past the soft limit (less the margin) on ``side``'s side
+        (the upper one for ``side`` > 0); negative inside."""
+        margin = self.config.soft_limit_margin
+        return position - (limits[1] - margin) if side > 0.0 else limits[0] + margin - position
 
     def _beyond_limit(self, ax: _Axis, limits: tuple[float, float], target: float,
                       vmax: float, amax: float) -> bool:
@@ -564,15 +568,12 @@ class CommandSmoother:
         the input ``w`` taking the step to ``w'``, ``(w' + R(w') - R(w)) dt``, ``R`` the ramp's
         moment (:func:`_ramp_moment`); the speed alone let an accelerating approach end 2 mm
         past the margin."""
-        margin = self.config.soft_limit_margin
         sign = math.copysign(1.0, target)
         w = ax.w
         w_next = w + min(max(sign * min(abs(target), vmax) - w, -amax), amax)
         grows = sign * (w_next + _ramp_moment(w_next, amax) - _ramp_moment(w, amax))
         nxt = self._stop_position(ax) + sign * self._dt * max(abs(w), abs(target), grows)
-        if target > 0.0:
-            return nxt > limits[1] - margin
-        return nxt < limits[0] + margin
+        return self._past_limit(limits, nxt, target) > 0.0
 
     def _correction(self, ax: _Axis, kernel: Kernel | None, limits: tuple[float, float] | None,
                     vmax: float, budget: float, stopping: bool) -> float:
@@ -601,9 +602,8 @@ class CommandSmoother:
         debt = -ax.shift
         if limits is None or math.isnan(ax.offset) or debt == 0.0:
             return debt
-        margin = self.config.soft_limit_margin
-        end = self._stop_position(ax) + debt  # where paying it all would stop the axis
-        excess = end - (limits[1] - margin) if debt > 0.0 else limits[0] + margin - end
+        # how far past the limit paying it all would stop the axis
+        excess = self._past_limit(limits, self._stop_position(ax) + debt, debt)
         if excess <= 0.0:
             return debt
         cut = math.copysign(min(excess, abs(debt)), debt)
