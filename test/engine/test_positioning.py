@@ -232,6 +232,35 @@ def test_a_stop_lengthened_near_the_soft_limit_comes_back_inside(config, change)
     assert np.ptp(x[-200:]) < 1e-9  # at rest there
 
 
+def test_a_hold_lasts_while_the_command_points_at_the_limit():
+    """Review finding (a seeded search, shrunk): a debt paid back during a hold moved the stop
+    away from the limit, the hold let go, the held lever brought the stop back, and the hold
+    rose again: 555 times in a minute, a WARN flickering at 25 Hz.  A hold lasts while the
+    command points at the limit."""
+    eng = engine(shaper='two-piece', cable_length_m=5.76, max_length_rate_mps=50.0,
+                 soft_limits='linear.x=-4.411:4.421', max_velocity=(2.0,) * 6,
+                 max_acceleration=(0.3,) * 6)
+    x, lever, rises, was = 0.0, 0.0, 0, False
+    for k in range(6725):
+        if k == 6:
+            eng.reconfigure(eng.config.replace(max_length_rate_mps=0.2))
+        if k in (365, 1036):
+            eng.set_length(k * P, {365: 2.219, 1036: 6.308}[k])
+        if k == 1383:
+            lever = -1.593
+        eng.set_position(k * P, 0, x)
+        eng.set_command(k * P, [lever, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        holding = eng.status().axes[0].holding
+        rises += holding and not was
+        was = holding
+    assert rises == 1
+    assert x >= -4.411 + 0.05
+    eng._x = x  # (run_with_feedback's drive goes on from here)
+    run_with_feedback(eng, 10, operator=0.0, start=6725)
+    assert not eng.status().axes[0].holding  # released with the lever
+
+
 @pytest.mark.parametrize(('config', 'limit'), [
     ({'shaper': 'two-piece'}, 1.0),
     ({'mode': 'bypass', 'max_velocity': (2.0,) * 6, 'max_acceleration': (1.0,) * 6}, 1.98)],

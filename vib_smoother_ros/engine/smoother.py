@@ -169,7 +169,7 @@ class _Axis:
         self.shift = 0.0  # travel error of a release now (distance_shift) [unit]
         self.stop = 0.0  # stop distance [unit]
         self.limiting = False
-        self.hold = False  # soft limit holding
+        self.hold = 0.0  # the side (+1 or -1) whose soft limit holds the command; 0: none
         self.move: deque[float] = deque()  # remaining velocity samples of a target move
         self.move_target = math.nan  # absolute target of a move_to (nan for move_by)
         self.move_end = 0.0  # input distance the move still has to cover [unit]
@@ -465,14 +465,16 @@ class CommandSmoother:
                 self._cancel_move(ax)
             else:
                 target = ax.move.popleft()
-        ax.hold = False
+        held, ax.hold = ax.hold, 0.0
         warp = self._look and i in self._warpable
         limits = cfg.travel_limits[i]
-        if limits is not None and not math.isnan(ax.offset) and target != 0.0:
-            ax.hold = self._beyond_limit(ax, limits, target, vmax, amax)
-            if ax.hold:
-                target = 0.0
-                self._cancel_move(ax)
+        if limits is not None and not math.isnan(ax.offset) and target != 0.0 and (
+                held * target > 0.0 or self._beyond_limit(ax, limits, target, vmax, amax)):
+            # a hold lasts while the command points at the limit: released as soon as the stop
+            # fitted again, it chattered at 25 Hz where a debt paid back moved the stop away
+            ax.hold = math.copysign(1.0, target)
+            target = 0.0
+            self._cancel_move(ax)
         if (target == 0.0 and ax.u == 0.0 and ax.c == 0.0 and ax.y == 0.0 and ax.out == 0.0
                 and not ax.move and (abs(ax.shift) <= CORRECTION_DONE or not _corrects(cfg, i))
                 and (not ax.pipelines or (len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)))):
@@ -969,7 +971,7 @@ class CommandSmoother:
                 position=ax.pos if feedback else math.nan,
                 stop_position=self._stop_position(ax) if feedback else math.nan,
                 distance_to_go=(ax.move_end - self._moved(ax)) if ax.move else 0.0,
-                holding=ax.hold,
+                holding=ax.hold != 0.0,
                 look_ahead=i in self._warpable and self._course is not None))
         return EngineStatus(axes=tuple(axes), timed_out=self._timed_out, latched=self._latched,
                             release_pending=self._release_pending, halted=self._halted,
