@@ -575,6 +575,9 @@ def test_a_run_from_a_wall_clock_stamp_shapes_as_one_from_zero():
     runs = []
     for start in (0, 1_700_000_000_000_000_000):
         d = Driver(cfg, plant=make_plant('bridge_crane', {'cable_length_m': 5.0}))
-        runs.append(run_commands(d, cmds, start_ns=start).command)
-        assert not d.engine.status().axes[0].fallback
+        d.command(start, cmds[0])
+        first = d.tick(start).command
+        assert not d.engine.status().axes[0].fallback  # at the first tick
+        rest = run_commands(d, cmds[1:], start_ns=start + d.period_ns).command
+        runs.append(np.vstack([first, rest]))
     assert np.array_equal(runs[0], runs[1])

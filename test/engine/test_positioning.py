@@ -200,7 +200,7 @@ def test_a_debt_paid_after_the_release_stays_inside_the_soft_limit(debt, sign):
     rest = run_with_feedback(eng, 6000, operator=0.0, start=6000)
     assert eng.idle
     assert max(abs(held).max(), abs(rest).max()) <= 30.0 - 0.05 + 1e-9
-    assert abs(rest[-1]) > 29.9  # the debt was paid up to the limit
+    assert abs(rest[-1]) == pytest.approx(29.95, abs=2 * CORRECTION_DONE)  # paid up to it
 
 
 @pytest.mark.parametrize(('config', 'change'), [
@@ -240,7 +240,7 @@ def test_a_hold_lasts_while_the_command_points_at_the_limit():
     eng = engine(shaper='two-piece', cable_length_m=5.76, max_length_rate_mps=50.0,
                  soft_limits='linear.x=-4.411:4.421', max_velocity=(2.0,) * 6,
                  max_acceleration=(0.3,) * 6)
-    x, lever, rises, was = 0.0, 0.0, 0, False
+    x, lever, rises, was, lowest = 0.0, 0.0, 0, False, 0.0
     for k in range(6725):
         if k == 6:
             eng.reconfigure(eng.config.replace(max_length_rate_mps=0.2))
@@ -251,14 +251,32 @@ def test_a_hold_lasts_while_the_command_points_at_the_limit():
         eng.set_position(k * P, 0, x)
         eng.set_command(k * P, [lever, 0, 0, 0, 0, 0])
         x += eng.tick(k * P)[0] * DT
+        lowest = min(lowest, x)
         holding = eng.status().axes[0].holding
         rises += holding and not was
         was = holding
     assert rises == 1
-    assert x >= -4.411 + 0.05
+    assert lowest >= -4.411 + 0.05
     eng._x = x  # (run_with_feedback's drive goes on from here)
     run_with_feedback(eng, 10, operator=0.0, start=6725)
     assert not eng.status().axes[0].holding  # released with the lever
+
+
+def test_a_move_sent_after_a_hold_is_judged_on_its_own():
+    """Review finding: the latched hold caught the first sample of a move sent the tick after
+    the lever was released, toward the same limit and inside it, and cancelled the accepted move
+    without a word.  A move is judged on its own."""
+    eng = engine(shaper='two-piece', soft_limits='linear.x=-10.0:1.0')  # held short of it
+    run_with_feedback(eng, 3000, operator=1.0)
+    assert eng.status().axes[0].holding
+    x = eng._x
+    room = 1.0 - eng.config.soft_limit_margin - x
+    assert room > 1e-3
+    eng.set_command(3000 * P, [0.0] * 6)  # released, and a move toward the limit the same tick
+    assert eng.move_by(0, room / 2) == ''
+    run_with_feedback(eng, 4000, operator=None, start=3000)
+    assert eng._x == pytest.approx(x + room / 2, abs=1e-9)
+    assert eng.status().refused_moves == 0
 
 
 @pytest.mark.parametrize(('config', 'limit'), [
@@ -488,6 +506,38 @@ def test_a_kernel_taking_over_a_moving_axis_does_not_slow_the_held_command(shape
     assert out[499] == 1.0  # unshaped, at the held speed
     assert min(out[600:]) == pytest.approx(limit, abs=1e-12)  # past the slew to a lower limit
     assert eng.status().axes[0].correction == 0.0
+
+
+def test_a_kernel_taking_over_a_target_move_keeps_its_distance():
+    """Review finding: the debt a kernel books when it takes over a moving axis was forgiven
+    for a target move too, which is kept to its end: a move_by of 6 m in bypass, switched to
+    shaping at full speed, ended 4.5 m long."""
+    eng = engine(shaper='two-piece', cable_length_m=5.0, mode='bypass')
+    assert eng.move_by(0, 6.0) == ''
+    x = 0.0
+    for k in range(6000):
+        if k == 500:
+            eng.reconfigure(eng.config.replace(mode='shaping'))
+        x += eng.tick(k * P)[0] * DT
+    assert eng.idle
+    assert x == pytest.approx(6.0, abs=1e-3)
+
+
+def test_a_kernel_taking_over_forgives_only_the_debt_it_books():
+    """Review finding: a kernel taking over a moving axis forgave the whole debt, also what was
+    owed before it (``shaper: none`` keeps the correction on: a lowered speed limit's debt)."""
+    eng = engine(shaper='none', cable_length_m=5.0)
+    for k in range(600):
+        if k == 400:
+            eng.reconfigure(eng.config.replace(max_velocity=(0.5,) + (1.0,) * 5))
+        eng.set_command(k * P, [1.0, 0, 0, 0, 0, 0])
+        eng.tick(k * P)
+    owed = eng.status().axes[0].distance_shift
+    assert abs(owed) > 1e-3
+    eng.reconfigure(eng.config.replace(shaper='zv'))
+    eng.set_command(600 * P, [1.0, 0, 0, 0, 0, 0])
+    eng.tick(600 * P)
+    assert eng.status().axes[0].distance_shift == pytest.approx(owed, abs=1e-3 * abs(owed))
 
 
 def test_an_axis_in_bypass_with_a_debt_rests_and_rereads_its_position():

@@ -551,8 +551,8 @@ def rate_tuning(ident: Identification, bag: str, sig: _Signals, axis: int
             continue
         m_meas = move_metrics(grid[sel], v[sel], grid[sel], meas[sel], operator_end_s=end)
         m_model = move_metrics(grid[sel], v[sel], grid[sel], model[sel], operator_end_s=end)
-        if m_meas is None or m_model is None:
-            continue
+        if m_meas is None or m_model is None or m_meas.cut_short:
+            continue  # (cut short by the next move: no residual to rate)
         rows.append({'bag': bag, 'move_start_s': start,
                      'measured_residual_rad': m_meas.residual_swing_rad,
                      'model_residual_rad': m_model.residual_swing_rad})

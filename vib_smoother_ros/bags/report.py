@@ -37,7 +37,7 @@ from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, bag_span, bag_topics, iter_messages
 from vib_smoother_ros.plants.base import swing_of, swing_unit
 from vib_smoother_ros.plants.metrics import MOVING, move_metrics, reduction
-from vib_smoother_ros.types import AXES, NS_PER_S
+from vib_smoother_ros.types import AXES, NS_PER_S, axis_unit
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -282,8 +282,7 @@ def format_report(rep: Report) -> str:
         lines.append('    move  ' + '  '.join(h for h, _, _ in columns) + '  reduction')
         reds = entry.get('reduction', [])
         for i, m in enumerate(entry['moves']):
-            red = f'{_fmt(100 * reds[i], ".1f")} %' if i < len(reds) and not math.isnan(
-                reds[i]) else '-'
+            red = f'{100 * reds[i]:.1f} %' if i < len(reds) and not math.isnan(reds[i]) else '-'
             cells = [_fmt(m[key], spec).rjust(len(h)) for h, key, spec in columns]
             lines.append(f'    {i + 1:4d}  ' + '  '.join(cells) + f'  {red:>9}')
         cut = [str(i + 1) for i, m in enumerate(entry['moves']) if m['cut_short']]
@@ -337,7 +336,7 @@ def plot_report(rep: Report, path: str | Path) -> None:
             for m in r.moves:
                 ax_sw.annotate(f'{label}: residual {_fmt(m["residual_swing_rad"], ".3g")} '
                                f'{r.swing_unit}, delay {_fmt(m["delay_s"], ".1f")} s, coast '
-                               f'{m["stop_distance_m"]:.2f} {"rad" if m["main_axis"] >= 3 else "m"}',
+                               f'{m["stop_distance_m"]:.2f} {axis_unit(m["main_axis"])}',
                                xy=(m['rest_s'], 0.0),
                                xytext=(m['rest_s'], 0.0), fontsize=7, color=c,
                                rotation=0, ha='left', va='bottom' if j % 2 == 0 else 'top')
@@ -363,9 +362,10 @@ def plot_report(rep: Report, path: str | Path) -> None:
         ax.set_ylabel(f'residual swing [{unit}]')
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3, axis='y')
-    red = [e['reduction'] for e in s['runs'].values() if e.get('reduction')]
+    red = [[r for r in e['reduction'] if not math.isnan(r)] for e in s['runs'].values()
+           if e.get('reduction')]
     title = f'{Path(s["bag"]).name}: {s["moves"]} move(s)'
-    if red:
+    if red and red[0]:  # (a move cut short has no reduction)
         title += f'; residual swing reduced by {100 * float(np.mean(red[0])):.1f} % (mean)'
     ax_cmd.set_title(title)
     fig.tight_layout()

@@ -46,6 +46,8 @@ if TYPE_CHECKING:
 
     from vib_smoother_ros.plants.base import Plant
 
+MAX_SAMPLE_S: Final = 0.01  # simulate samples the state at least this often between rows [s]
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommands."""
@@ -102,9 +104,6 @@ def plant_from_args(args: argparse.Namespace) -> Plant:
             raise CliError(f'--set takes NAME=VALUE, got {item!r}')
         values[name.strip()] = parse_value(value.strip())
     return make_plant(args.plant, values)
-
-
-MAX_SAMPLE_S: Final = 0.01  # the state is sampled at least this often between rows [s]
 
 
 def _run_log(plant: Plant, path: str, gap_s: float

@@ -188,10 +188,11 @@ class _Axis:
         self.plan_hoist: tuple[float, float, float] | None = None
         self.plan_swing: Swing | None = None
 
-    def forgive(self) -> None:
-        """Drop the distance debt (``shift``): nothing will pay it back."""
-        self.err -= self.shift
-        self.shift = 0.0
+    def forgive(self, part: float | None = None) -> None:
+        """Drop the distance debt (``shift``), or ``part`` of it: nothing will pay it back."""
+        part = self.shift if part is None else part
+        self.err -= part
+        self.shift -= part
 
 
 class CommandSmoother:
@@ -310,7 +311,7 @@ class CommandSmoother:
         ax.pipelines.clear()
         ax.kernel = None
         ax.delay = 0.0
-        ax.u = ax.c = ax.w = ax.y = ax.out = ax.err = ax.shift = ax.stop = 0.0
+        ax.u = ax.c = ax.w = ax.y = ax.out = ax.err = ax.shift = ax.stop = ax.hold = 0.0
         self._cancel_move(ax)
 
     def restart_from_zero(self) -> None:
@@ -460,6 +461,7 @@ class CommandSmoother:
         target = 0.0 if stopping else self._command[i]
         if -deadband <= target <= deadband:
             target = 0.0
+        operator = target
         if ax.move:
             if target != 0.0:  # the operator pre-empts the move, through the shaper
                 self._cancel_move(ax)
@@ -469,9 +471,10 @@ class CommandSmoother:
         warp = self._look and i in self._warpable
         limits = cfg.travel_limits[i]
         if limits is not None and not math.isnan(ax.offset) and target != 0.0 and (
-                held * target > 0.0 or self._beyond_limit(ax, limits, target, vmax, amax)):
-            # a hold lasts while the command points at the limit: released as soon as the stop
-            # fitted again, it chattered at 25 Hz where a debt paid back moved the stop away
+                held * operator > 0.0 or self._beyond_limit(ax, limits, target, vmax, amax)):
+            # a hold lasts while the operator's command points at the limit: released as soon
+            # as the stop fitted again, it chattered at 25 Hz where a debt paid back moved the
+            # stop away (a move sent after a hold is judged on its own)
             ax.hold = math.copysign(1.0, target)
             target = 0.0
             self._cancel_move(ax)
@@ -526,8 +529,9 @@ class CommandSmoother:
             pass  # holding still at a steady command: nothing is on its way
         else:
             unshaped = ax.delay == 0.0 and ax.y != 0.0  # moving with no kernel's delay
+            before = ax.shift
             self._shape(ax, kernel, d, t, warp)
-            entering = unshaped and ax.delay > 0.0  # a kernel takes over a moving axis
+            entering = unshaped and ax.delay > 0.0 and not ax.move_end  # a kernel takes over
         if not math.isfinite(ax.y):  # no input makes one, but NaN would pass the speed clamp
             raise FloatingPointError(f'the shaped value on {AXES[i]} is not finite')
         ax.out = self._publishable(ax.y, ax.out, vmax, OUTPUT_SLEW_MARGIN * amax)
@@ -535,25 +539,26 @@ class CommandSmoother:
         ax.x_cmd += ax.out * dt
         self._account(ax, amax)
         if entering:
-            # the move began unshaped (bypass, shaper none, the axis not shaped), so the kernel's
-            # delay x the speed in flight, which its stop now adds, is a debt run up while
-            # nothing shaped: forgiven (README, Positioning).  Paid, it slowed a held 1.0 m/s to
-            # 0.31 m/s for seconds after a switch from bypass to shaping.  Not the part that
+            # the operator's move began unshaped (bypass, shaper none, the axis not shaped), so
+            # the kernel's delay x the speed in flight, which its stop now adds, is a debt run up
+            # while nothing shaped: forgiven (README, Positioning).  Paid, it slowed a held
+            # 1.0 m/s to 0.31 m/s for seconds after a switch from bypass to shaping.  Not a
+            # target move's (kept to its end), nor what was owed before, nor the part that
             # leaves the stop past a soft limit: paid back, it brings the stop inside again.
-            self._forgive_inside(ax, limits)
+            self._forgive_inside(ax, limits, ax.shift - before)
         return ax.out
 
-    def _forgive_inside(self, ax: _Axis, limits: tuple[float, float] | None) -> None:
-        """Forgive the debt (:meth:`_Axis.forgive`) but the part that leaves the predicted stop
-        past a soft limit (less the margin): a kernel taking over an axis at speed near a limit
-        adds its delay x the speed to the stop, and forgiven, that carried the axis 1.03 m past
-        the limit."""
+    def _forgive_inside(self, ax: _Axis, limits: tuple[float, float] | None, booked: float
+                        ) -> None:
+        """Forgive ``booked`` of the debt but the part that leaves the predicted stop past a
+        soft limit (less the margin): a kernel taking over an axis at speed near a limit adds
+        its delay x the speed to the stop, and forgiven, that carried the axis 1.03 m past the
+        limit."""
         keep = 0.0
-        if limits is not None and not math.isnan(ax.offset) and ax.shift != 0.0:
-            over = self._past_limit(limits, self._stop_position(ax), ax.shift)
-            keep = math.copysign(min(max(over, 0.0), abs(ax.shift)), ax.shift)
-        ax.err -= ax.shift - keep
-        ax.shift = keep
+        if limits is not None and not math.isnan(ax.offset) and booked != 0.0:
+            over = self._past_limit(limits, self._stop_position(ax), booked)
+            keep = math.copysign(min(max(over, 0.0), abs(booked)), booked)
+        ax.forgive(booked - keep)
 
     def _past_limit(self, limits: tuple[float, float], position: float, side: float) -> float:
         """How far ``position`` lies past the soft limit (less the margin) on ``side``'s side
@@ -609,8 +614,7 @@ class CommandSmoother:
         if excess <= 0.0:
             return debt
         cut = math.copysign(min(excess, abs(debt)), debt)
-        ax.err += cut
-        ax.shift += cut
+        ax.forgive(-cut)  # (a debt is -shift)
         return debt - cut
 
     def _account(self, ax: _Axis, amax: float) -> None:

@@ -9,7 +9,7 @@ the swing stays below ``SETTLE_TOLERANCE``, NaN when it does not within the wind
 both along the axis that travelled furthest (m or rad), ``main_axis`` its index.  A move whose
 drive command is still moving at its last sample (the next move began, or the record ended,
 before it came to rest) is ``cut_short``: its rest is that last sample, and its delay, settling
-time and residual, which it does not show, are NaN.
+time, residual and duration (``move_s``), which it does not show, are NaN.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class MoveMetrics:
     main_axis: int
     cut_short: bool
 
-    def as_dict(self) -> dict[str, float]:
+    def as_dict(self) -> dict[str, float | int | bool]:
         """Plain dict (for JSON)."""
         return asdict(self)
 
