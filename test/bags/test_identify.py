@@ -3,6 +3,7 @@ swing-sensor noise, 1 cm length noise, light wind), the written tuning, and bad 
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -370,3 +371,17 @@ def test_a_noiseless_single_pendulum_has_no_second_mode(tmp_path):
     assert ident.tuning == 'pendulum'
     assert all(s.second_frequency_hz is None for s in ident.segments)
     assert ident.rigging_offset_m == pytest.approx(0.6, abs=0.005)
+
+
+def test_moves_cut_short_are_not_rated(tmp_path):
+    """Review finding: inching (pulses 3 s apart under a 9 s kernel) has moves cut short by the
+    next, with no residual to measure, and the rating printed them as ``nan / nan``."""
+    from vib_smoother_ros.bags.replay import replay
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / 'inching'
+    replay(root / 'bags' / 'inching', root / 'config' / 'bridge_crane.yaml', out,
+           plant_model='bridge_crane')
+    rating = identify([out]).rating
+    assert [r['move_start_s'] for r in rating] == [pytest.approx(17.0, abs=0.1)]  # the last
+    assert all(math.isfinite(r['measured_residual_rad']) for r in rating)
