@@ -232,6 +232,27 @@ def test_a_stop_lengthened_near_the_soft_limit_comes_back_inside(config, change)
     assert np.ptp(x[-200:]) < 1e-9  # at rest there
 
 
+def test_a_stop_of_a_lost_operator_ends_as_it_began():
+    """Review finding (a seeded search): shaping switched on while a lost operator's stop ran
+    in bypass let the kernel take over at 1.2 m/s, adding its delay x the speed to the stop,
+    and a stop on the engine's own account pays no debt back: the axis rested 2.34 m past a
+    soft limit.  Such a stop ends as it began; the kernel takes over at rest."""
+    eng = engine(shaper='ei', cable_length_m=11.98, mode='bypass', command_timeout_s=0.5,
+                 max_velocity=(2.0,) * 6, soft_limits='linear.x=-2.742:5.438')
+    x, peak = 0.0, 0.0
+    for k in range(4000):
+        if k == 520:  # the operator fell silent at tick 391
+            eng.reconfigure(eng.config.replace(mode='shaping'))
+        eng.set_position(k * P, 0, x)
+        if k < 391:
+            eng.set_command(k * P, [1.614, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        peak = max(peak, x)
+    assert peak <= 5.438 - 0.05 + 1e-9  # was 2.34 m past
+    assert eng.idle
+    assert eng.status().axes[0].shaper == 'ei'  # shaping, once at rest
+
+
 def test_a_hold_lasts_while_the_command_points_at_the_limit():
     """Review finding (a seeded search, shrunk): a debt paid back during a hold moved the stop
     away from the limit, the hold let go, the held lever brought the stop back, and the hold

@@ -496,6 +496,12 @@ class CommandSmoother:
             self._closed_loop_move(i, ax)
             return 0.0
         ax.rest_ticks = 0
+        if stopping and not ax.move_end and ax.delay == 0.0 and ax.y != 0.0:
+            # a stop on the engine's own account (a lost operator, a halt) ends as it began: a
+            # kernel taking over would add its delay x the speed to it, with nothing to pay that
+            # back (shaping switched on during such a stop left the axis 2.3 m past a soft
+            # limit); it takes over at rest
+            kernel = ax.kernel
         if ax.c != 0.0 and stopping and not ax.move_end:
             # a lost operator or a halt forgives the debt, and the correction paying it goes
             # with it: folded into the input (w unchanged, no step), it ramps to zero with the
