@@ -544,6 +544,27 @@ def test_a_kernel_taking_over_a_target_move_keeps_its_distance():
     assert x == pytest.approx(6.0, abs=1e-3)
 
 
+@pytest.mark.parametrize('switch', [1000, 1100, 1200])
+def test_a_kernel_taking_over_the_correction_lets_it_pay_on(switch):
+    """Review finding: under ``shaper: none`` the correction stays on, and after the release it
+    moves the axis to pay a debt; a kernel taking over then forgave the correction's own delay x
+    speed, and the axis ended 0.57-1.03 m from where the operator's input integrates to.  Only
+    the operator's share of the speed in flight is forgiven."""
+    eng = engine(shaper='two-piece', cable_length_m=5.0)
+    x = integral = 0.0
+    for k in range(9000):
+        if k == 500:  # a debt: the kernel's delay gone at speed
+            eng.reconfigure(eng.config.replace(shaper='none'))
+        if k == switch:  # released at 700: the correction is paying it
+            assert eng.status().axes[0].correction != 0.0
+            eng.reconfigure(eng.config.replace(shaper='zv'))
+        eng.set_command(k * P, [0.8 if k < 700 else 0.0, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        integral += 0.8 * DT if k < 700 else 0.0
+    assert eng.idle
+    assert x == pytest.approx(integral, abs=2 * CORRECTION_DONE)  # was 1.03, 0.98, 0.57 m off
+
+
 def test_a_kernel_taking_over_forgives_only_the_debt_it_books():
     """Review finding: a kernel taking over a moving axis forgave the whole debt, also what was
     owed before it (``shaper: none`` keeps the correction on: a lowered speed limit's debt)."""

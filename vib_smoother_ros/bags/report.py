@@ -365,8 +365,9 @@ def plot_report(rep: Report, path: str | Path) -> None:
     red = [[r for r in e['reduction'] if not math.isnan(r)] for e in s['runs'].values()
            if e.get('reduction')]
     title = f'{Path(s["bag"]).name}: {s["moves"]} move(s)'
-    if red and red[0]:  # (a move cut short has no reduction)
-        title += f'; residual swing reduced by {100 * float(np.mean(red[0])):.1f} % (mean)'
+    shown = next((r for r in red if r), None)  # (a move cut short has no reduction)
+    if shown:
+        title += f'; residual swing reduced by {100 * float(np.mean(shown)):.1f} % (mean)'
     ax_cmd.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -549,9 +549,11 @@ class CommandSmoother:
             # the kernel's delay x the speed in flight, which its stop now adds, is a debt run up
             # while nothing shaped: forgiven (README, Positioning).  Paid, it slowed a held
             # 1.0 m/s to 0.31 m/s for seconds after a switch from bypass to shaping.  Not a
-            # target move's (kept to its end), nor what was owed before, nor the part that
-            # leaves the stop past a soft limit: paid back, it brings the stop inside again.
-            self._forgive_inside(ax, limits, ax.shift - before)
+            # target move's (kept to its end), nor what was owed before, nor the correction's
+            # share of the speed (paying that debt, it would forgive itself: 1 m off), nor the
+            # part that leaves the stop past a soft limit: paid back, it brings the stop inside.
+            share = min(ax.u / ax.w, 1.0) if ax.u * ax.w > 0.0 else 0.0
+            self._forgive_inside(ax, limits, share * (ax.shift - before))
         return ax.out
 
     def _forgive_inside(self, ax: _Axis, limits: tuple[float, float] | None, booked: float
