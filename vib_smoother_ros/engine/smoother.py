@@ -496,7 +496,8 @@ class CommandSmoother:
             self._closed_loop_move(i, ax)
             return 0.0
         ax.rest_ticks = 0
-        if stopping and not ax.move_end and ax.delay == 0.0 and ax.y != 0.0:
+        unshaped = ax.delay == 0.0 and ax.y != 0.0  # moving with no kernel's delay
+        if stopping and not ax.move_end and unshaped:
             # a stop on the engine's own account (a lost operator, a halt) ends as it began: a
             # kernel taking over would add its delay x the speed to it, with nothing to pay that
             # back (shaping switched on during such a stop left the axis 2.3 m past a soft
@@ -534,7 +535,6 @@ class CommandSmoother:
               and len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)):
             pass  # holding still at a steady command: nothing is on its way
         else:
-            unshaped = ax.delay == 0.0 and ax.y != 0.0  # moving with no kernel's delay
             before = ax.shift
             self._shape(ax, kernel, d, t, warp)
             entering = unshaped and ax.delay > 0.0 and not ax.move_end  # a kernel takes over
@@ -551,22 +551,22 @@ class CommandSmoother:
             # 1.0 m/s to 0.31 m/s for seconds after a switch from bypass to shaping.  Not a
             # target move's (kept to its end), nor what was owed before, nor the correction's
             # share of the speed (paying that debt, it would forgive itself: 1 m off), nor the
-            # part that leaves the stop past a soft limit: paid back, it brings the stop inside.
+            # part that leaves the stop past a soft limit: paid back, it brings the stop inside
+            # (forgiven, it carried the axis 1.03 m past the limit).
             share = min(ax.u / ax.w, 1.0) if ax.u * ax.w > 0.0 else 0.0
-            self._forgive_inside(ax, limits, share * (ax.shift - before))
+            booked = share * (ax.shift - before)
+            ax.forgive(booked - self._part_past_limit(ax, limits, 0.0, booked))
         return ax.out
 
-    def _forgive_inside(self, ax: _Axis, limits: tuple[float, float] | None, booked: float
-                        ) -> None:
-        """Forgive ``booked`` of the debt but the part that leaves the predicted stop past a
-        soft limit (less the margin): a kernel taking over an axis at speed near a limit adds
-        its delay x the speed to the stop, and forgiven, that carried the axis 1.03 m past the
-        limit."""
-        keep = 0.0
-        if limits is not None and not math.isnan(ax.offset) and booked != 0.0:
-            over = self._past_limit(limits, self._stop_position(ax), booked)
-            keep = math.copysign(min(max(over, 0.0), abs(booked)), booked)
-        ax.forgive(booked - keep)
+    def _part_past_limit(self, ax: _Axis, limits: tuple[float, float] | None, ahead: float,
+                         amount: float) -> float:
+        """The part of ``amount`` (signed, at most all of it) by which the predicted stop plus
+        ``ahead`` lies past the soft limit on ``amount``'s side, less the margin; 0 inside, or
+        without a limit or position feedback."""
+        if limits is None or math.isnan(ax.offset) or amount == 0.0:
+            return 0.0
+        over = self._past_limit(limits, self._stop_position(ax) + ahead, amount)
+        return math.copysign(min(max(over, 0.0), abs(amount)), amount)
 
     def _past_limit(self, limits: tuple[float, float], position: float, side: float) -> float:
         """How far ``position`` lies past the soft limit (less the margin) on ``side``'s side
@@ -615,14 +615,9 @@ class CommandSmoother:
         release too, where the soft limit held the operator's command: a debt of 0.62 m (a
         lowered speed limit during travel) carried the axis 0.56 m past the limit."""
         debt = -ax.shift
-        if limits is None or math.isnan(ax.offset) or debt == 0.0:
-            return debt
-        # how far past the limit paying it all would stop the axis
-        excess = self._past_limit(limits, self._stop_position(ax) + debt, debt)
-        if excess <= 0.0:
-            return debt
-        cut = math.copysign(min(excess, abs(debt)), debt)
-        ax.forgive(-cut)  # (a debt is -shift)
+        cut = self._part_past_limit(ax, limits, debt, debt)  # paying it all would stop there
+        if cut:
+            ax.forgive(-cut)  # (a debt is -shift)
         return debt - cut
 
     def _account(self, ax: _Axis, amax: float) -> None:

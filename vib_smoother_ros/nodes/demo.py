@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         shaped = rep.summary['runs'].get('/shaped', {})
         for i, (red, m) in enumerate(zip(shaped.get('reduction', []), shaped.get('moves', []),
                                          strict=False)):
-            if m['cut_short'] or math.isnan(red):  # (no residual or delay to speak of)
+            if math.isnan(red):  # a move cut short, here or in /raw: no residual to compare
                 continue
             print(f'demo: move {i + 1}: residual swing reduced by {100 * red:.1f} % '
                   f'for {m["delay_s"]:.2f} s of delay after release; the load stopped '
