@@ -19,7 +19,7 @@ from vib_smoother_ros import codec
 from vib_smoother_ros.bags.io import BagError, iter_messages, open_writer
 from vib_smoother_ros.bags.replay import replay
 from vib_smoother_ros.bags.report import report
-from vib_smoother_ros.bags.scenarios import scenarios, write_scenario
+from vib_smoother_ros.bags.scenarios import LENGTH_HZ, scenarios, write_scenario
 from vib_smoother_ros.plants.base import swing_of
 from vib_smoother_ros.plants.registry import PLANTS
 
@@ -46,6 +46,24 @@ def test_fixtures_are_the_generators_output(tmp_path):
         for f in (ROOT / 'bags' / s.name).glob('*.mcap'):
             assert (fresh / f.name).read_bytes() == f.read_bytes()
     assert sum(f.stat().st_size for p in FIXTURES for f in p.iterdir()) < 5_000_000
+
+
+def test_a_fixtures_cable_changes_no_faster_than_its_hoist_may_move():
+    """A cable-length trace that outruns the config's hoist limit describes a hoist the drive
+    cannot follow (hoist_travel lifted at 0.4 m/s on a 0.3 m/s hoist until 2026-12-22)."""
+    axes = ('linear.x', 'linear.y', 'linear.z', 'angular.x', 'angular.y', 'angular.z')
+    hoisted = 0
+    for s in scenarios():
+        smoother = yaml.safe_load((ROOT / 'config' / f'{s.config}.yaml').read_text())
+        params = smoother['smoother']['ros__parameters']
+        if s.lengths is None or np.ptp(s.lengths) == 0.0:
+            continue
+        hoisted += 1
+        hoist = axes.index(params['hoist_axis'])
+        rate = np.abs(np.diff(s.lengths)).max() * LENGTH_HZ
+        assert rate <= params['max_velocity'][hoist] + 1e-9, s.name
+        assert np.abs(s.commands[:, hoist]).max() <= params['max_velocity'][hoist], s.name
+    assert hoisted
 
 
 @pytest.mark.parametrize('bag', FIXTURES, ids=lambda p: p.name)
@@ -129,6 +147,36 @@ def test_replay_keeps_the_swing_small_and_report_plots(tmp_path, monkeypatch):
     operator = next(c for c in saved[0].axes[0].collections
                     if c.get_label().startswith('operator'))
     assert operator.get_linewidth()[0] > 0
+
+
+def test_the_report_plots_labels_overlap_neither_each_other_nor_a_legend(tmp_path, monkeypatch):
+    """Six inching pulses 3 s apart: each move's figures were written at its rest on the swing
+    axis, ~13 s of text each, over one another and over the curve (a review, 2026-12-22); the
+    command's axes were drawn alike.  Now numbers mark the moves and the figures are listed
+    under the axes."""
+    import matplotlib.figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from vib_smoother_ros.bags.report import plot_report
+    out = tmp_path / 'inching'
+    replay(ROOT / 'bags' / 'inching', ROOT / 'config' / 'bridge_crane.yaml', out,
+           plant_model='bridge_crane')
+    rep = report(out)
+    assert len(rep.runs[0].moves) == 6
+    saved = []
+    monkeypatch.setattr(matplotlib.figure.Figure, 'savefig', lambda fig, *a, **k: saved.append(fig))
+    plot_report(rep, tmp_path / 'x.png')
+    fig = saved[0]
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    labels = [t for a in fig.axes for t in a.texts] + list(fig.texts)
+    boxes = [t.get_window_extent(renderer) for t in labels if t.get_text()]
+    assert len(boxes) >= 6
+    legends = [a.get_legend().get_window_extent(renderer) for a in fig.axes if a.get_legend()]
+    for k, box in enumerate(boxes):
+        assert not any(box.overlaps(other) for other in boxes[k + 1:] + legends), k
+    curves = [a.get_window_extent(renderer) for a in fig.axes]
+    assert not any(fig.texts[0].get_window_extent(renderer).overlaps(c) for c in curves)
+    assert 'move 6' in fig.texts[0].get_text()
 
 
 def test_report_reduction_against_an_unshaped_reference(tmp_path):

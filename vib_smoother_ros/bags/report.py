@@ -300,10 +300,26 @@ def format_report(rep: Report) -> str:
     return '\n'.join(lines)
 
 
+def _move_lines(rep: Report) -> list[str]:
+    """One line per run and move for the plot's key: the figures the table prints."""
+    lines = []
+    for r in rep.runs:
+        for k, m in enumerate(r.moves):
+            settled = ('cut short (moving when the next began)' if m['cut_short'] else
+                       f'residual {_fmt(m["residual_swing_rad"], ".3g")} {r.swing_unit}, '
+                       f'delay {_fmt(m["delay_s"], ".1f")} s')
+            lines.append(f'{r.prefix or "smoothed"} move {k + 1} (from {m["start_s"]:.1f} s): '
+                         f'{settled}, peak {m["peak_swing_rad"]:.3g} {r.swing_unit}, '
+                         f'coast {m["stop_distance_m"]:.2f} {axis_unit(m["main_axis"])}')
+    return lines
+
+
 def plot_report(rep: Report, path: str | Path) -> None:
-    """Command in and out, swing (signed) and, if it changes, cable length over time, with the
-    residual, delay and stop distance of each move annotated; units on every axis.  Long bags
-    are drawn from min/max envelopes, with a per-move residual chart beneath."""
+    """Command in and out, swing (signed) and, if it changes, cable length over time; units on
+    every axis.  Each move is numbered where the drive came to rest, and its residual, peak,
+    delay and coast are listed under the axes (not over the curves).  The command's axes are
+    told apart by line style, the runs by colour.  Long bags are drawn from min/max envelopes,
+    with a per-move residual chart beneath instead of the list."""
     from vib_smoother_ros.plots import plt  # matplotlib only when a plot is asked for
 
     s = rep.summary
@@ -311,20 +327,24 @@ def plot_report(rep: Report, path: str | Path) -> None:
         max(r.plot_cable.hi.values()) - min(r.plot_cable.lo.values()) > 1e-3) for r in rep.runs)
     many = s['moves'] > 12
     heights = [1.0, 1.0] + ([0.45] if cable_varies else []) + ([0.8] if many else [])
-    fig, axs = plt.subplots(len(heights), 1, figsize=(12, 2.6 * sum(heights) + 1.2),
+    key = [] if many else _move_lines(rep)
+    key_in = 0.13 * len(key) + 0.1 * bool(key)  # the list's height under the axes [in]
+    fig_h = 2.6 * sum(heights) + 1.2 + key_in
+    fig, axs = plt.subplots(len(heights), 1, figsize=(12, fig_h),
                             height_ratios=heights, sharex=not many)
     ax_cmd, ax_sw = axs[0], axs[1]
+    styles = ('-', '--', ':', '-.', (0, (5, 1, 1, 1)), (0, (1, 3)))  # one per command axis
     for i, ser in rep.operator.items():  # its edge drawn: an envelope of min = max is a line
         t, lo, hi = ser.arrays()
         ax_cmd.fill_between(t, lo, hi, step='mid', color='k', alpha=0.35, lw=1.0,
-                            label=f'operator {AXES[i]}')
+                            ls=styles[i], label=f'operator {AXES[i]}')
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
     for j, r in enumerate(rep.runs):
         c = colors[j % len(colors)]
         label = r.prefix or 'smoothed'
         for i, ser in r.plot_cmd.items():
             t, lo, hi = ser.arrays()
-            ax_cmd.fill_between(t, lo, hi, color=c, alpha=0.8, lw=1.2, step='mid',
+            ax_cmd.fill_between(t, lo, hi, color=c, alpha=0.8, lw=1.2, ls=styles[i], step='mid',
                                 label=f'{label} {AXES[i]}')
         if r.plot_swing is not None:
             t, lo, hi = r.plot_swing.arrays()
@@ -333,14 +353,15 @@ def plot_report(rep: Report, path: str | Path) -> None:
             t, lo, hi = r.plot_cable.arrays()
             axs[2].fill_between(t, lo, hi, color=c, alpha=0.8, lw=1.2, step='mid', label=label)
         if not many:
-            for m in r.moves:
-                ax_sw.annotate(f'{label}: residual {_fmt(m["residual_swing_rad"], ".3g")} '
-                               f'{r.swing_unit}, delay {_fmt(m["delay_s"], ".1f")} s, coast '
-                               f'{m["stop_distance_m"]:.2f} {axis_unit(m["main_axis"])}',
-                               xy=(m['rest_s'], 0.0),
-                               xytext=(m['rest_s'], 0.0), fontsize=7, color=c,
-                               rotation=0, ha='left', va='bottom' if j % 2 == 0 else 'top')
+            for k, m in enumerate(r.moves):
+                ax_sw.axvline(m['rest_s'], color=c, lw=0.6, ls=':')
+                ax_sw.annotate(str(k + 1), xy=(m['rest_s'], 1.0 - 0.08 * j),
+                               xycoords=('data', 'axes fraction'), xytext=(2, -2),
+                               textcoords='offset points', ha='left', va='top', fontsize=7,
+                               color=c)
                 ax_cmd.axvspan(m['operator_end_s'], m['rest_s'], color=c, alpha=0.06)
+    if key:
+        fig.text(0.01, 0.01, '\n'.join(key), family='monospace', fontsize=7, va='bottom')
     unit = rep.runs[0].swing_unit if rep.runs else 'rad'
     ax_cmd.set_ylabel('velocity command\n[m/s or rad/s]')
     ax_sw.set_ylabel(f'swing [{unit}]')
@@ -351,7 +372,7 @@ def plot_report(rep: Report, path: str | Path) -> None:
     time_ax.set_xlabel('time from the start of the bag [s]')
     for a in axs[:len(heights) - int(many)]:
         a.grid(alpha=0.3)
-        a.legend(fontsize=7, loc='upper right', ncol=2)
+        a.legend(fontsize=7, loc='lower right' if a is ax_sw else 'upper right', ncol=2)
     if many:
         ax = axs[-1]
         width = 0.8 / max(len(rep.runs), 1)
@@ -369,6 +390,6 @@ def plot_report(rep: Report, path: str | Path) -> None:
     if shown:
         title += f'; residual swing reduced by {100 * float(np.mean(shown)):.1f} % (mean)'
     ax_cmd.set_title(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, (key_in + 0.1 * bool(key)) / fig_h, 1.0, 1.0))
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -76,9 +76,11 @@ def _random_teleop(seconds: float, seed: int) -> FloatArray:
 
 
 def _hoist_travel() -> tuple[FloatArray, FloatArray]:
-    cmd = _profile(45.0, (2.0, 22.0, 0, 0.8), (5.0, 15.0, 2, 0.4))
+    """Travel at 0.8 m/s while the hoist lifts 4 m at the bridge crane's hoist limit, 0.3 m/s."""
+    rate, start, lift = 0.3, 5.0, 4.0
+    cmd = _profile(45.0, (2.0, 22.0, 0, 0.8), (start, start + lift / rate, 2, rate))
     t = np.arange(int(45.0 * LENGTH_HZ)) / LENGTH_HZ
-    length = 12.0 - 0.4 * np.clip(t - 5.0, 0.0, 10.0)  # 12 m -> 8 m while travelling
+    length = 12.0 - rate * np.clip(t - start, 0.0, lift / rate)  # 12 m -> 8 m while travelling
     return cmd, length
 
 
