@@ -385,3 +385,46 @@ def test_moves_cut_short_are_not_rated(tmp_path):
     rating = identify([out]).rating
     assert [r['move_start_s'] for r in rating] == [pytest.approx(17.0, abs=0.1)]  # the last
     assert all(math.isfinite(r['measured_residual_rad']) for r in rating)
+
+
+def _spherical_pendulum(length_m, a, b, seconds=60.0, rate_hz=50.0):
+    """solve_ivp of a point mass on a rigid rod from a fixed pivot (Cartesian, the rod's tension
+    from the constraint), started at angle a [rad] in x with the speed of a swing of b [rad] in
+    y: the swing angles atan2(r_x, -r_z), atan2(r_y, -r_z) plant_node publishes."""
+    from scipy.integrate import solve_ivp
+
+    from vib_smoother_ros.types import G
+
+    def f(_t, s):
+        r, v = s[:3], s[3:]
+        tension = (v @ v - G * r[2]) / length_m**2  # keeps r.a + v.v = 0 on |r| = L
+        return np.r_[v, -tension * r - [0.0, 0.0, G]]
+
+    w0 = math.sqrt(G / length_m)
+    t = np.arange(0.0, seconds, 1.0 / rate_hz)
+    s0 = [length_m * math.sin(a), 0.0, -length_m * math.cos(a), 0.0, b * length_m * w0, 0.0]
+    r = solve_ivp(f, (0.0, seconds), s0, t_eval=t, method='DOP853', rtol=1e-11, atol=1e-11).y
+    return t, np.arctan2(r[0], -r[2]), np.arctan2(r[1], -r[2])
+
+
+@pytest.mark.parametrize(('a', 'b'), [(0.2, 0.0), (0.2, 0.1), (0.15, 0.15), (0.3, 0.05)])
+def test_a_swing_in_both_planes_is_identified_at_the_pendulums_frequency(tmp_path, a, b):
+    """A free spherical pendulum (solve_ivp, the reference) whose orbit is an ellipse of a x b
+    rad: its orbit precesses, and identify, fitting swing_x alone, read it up to 0.7 % fast
+    (a bridge crane's random teleoperation in bypass, 1.1 % fast, 'faster than a pendulum' and a
+    damping of 0.006 where there is none).  Made planar first, it is within 3e-5."""
+    length = 5.0
+    t, sx, sy = _spherical_pendulum(length, a, b)
+    bag = tmp_path / 'sph'
+    with open_writer(bag) as w:
+        for k, tk in enumerate(t):
+            stamp = T0 + round(tk * NS_PER_S)
+            w.write('/joint_states', codec.JOINT_STATE, stamp,
+                    codec.joint_state(stamp, ['swing_x', 'swing_y'], [sx[k], sy[k]]))
+            if k % 5 == 0:
+                w.write('/cmd_vel_smoothed', codec.TWIST, stamp, codec.twist([0.0] * 6))
+                w.write('/cable_length', codec.FLOAT64, stamp, codec.float64(length))
+    ident = identify([bag])
+    true = pendulum_hz(length_m=length)
+    assert abs(ident.segments[0].frequency_hz / true - 1.0) < 3e-5
+    assert abs(ident.damping_ratio) < 1e-4

@@ -18,7 +18,10 @@ rest after a stop, or in steady travel) for at least ``MIN_SEGMENT_S``, starting
 after the last change, with the cable length steady.  Each is fitted with a damped sinusoid plus a
 constant, then with a second damped mode above the first when one is present
 (:mod:`vib_smoother_ros.shaping.modefit`); a pendulum's fitted frequency is corrected for its
-amplitude, :math:`\omega_0 = \omega(1 + \theta^2/16)` (docs/theory.md 5.1).
+amplitude, :math:`\omega_0 = \omega(1 + (a^2 + b^2)/16)`, a and b the semi-axes of its orbit
+(b = 0 in one plane; docs/theory.md 5.1).  A pendulum swinging in both planes (``swing_x`` and
+``swing_y`` in the JointState) is made planar first: its orbit precesses (:func:`unprecessed`),
+and one plane's angle alone read up to 1 % fast.
 
 **Across segments**: with cable lengths, the pendulum law :math:`\omega_n^2 = g/(L + \delta)`
 gives the rigging offset :math:`\delta` as the weighted mean of :math:`g/\omega_i^2 - L_i`.  At one
@@ -68,6 +71,7 @@ DEFAULT_JOINTS: Final = {'linear.x': ('swing_x', 'wall_elevation_x'),
 INPUT_LAGS_S: Final = (0.0, 0.1, 0.3, 1.0, 3.0)  # candidate lags of the drive or vehicle [s]
 HOIST_STILL_MPS: Final = 0.02  # a cable rate below this is noise: no pumping in the rating model
 IMU_COMPONENT: Final = {'linear.x': 1, 'linear.y': 0, 'angular.z': 2}
+CROSS_JOINT: Final = {'swing_x': 'swing_y', 'swing_y': 'swing_x'}  # a spherical pendulum's planes
 
 
 class IdentifyError(BagError):
@@ -155,6 +159,7 @@ class _Signals:
     t_operator: list[float] = field(default_factory=list)
     operator: list[tuple[float, ...]] = field(default_factory=list)
     angle: str | None = None  # 'angle' or 'rate' when the swing is a pendulum angle [rad(/s)]
+    cross: list[float] = field(default_factory=list)  # the other plane's swing angle, at t_swing
 
 
 def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
@@ -246,19 +251,26 @@ def read_signals(bag: str | Path, *, swing_topic: str, swing_joint: str | None,
 
 
 class _JointReader:
-    """One joint's position from JointState bytes: the layout is learnt from a full decode and
-    reused while the bytes before the positions are the same (every message of a recording,
-    usually), so a long bag is not decoded name by name."""
+    """One joint's position from JointState bytes, and into ``sig.cross`` the other plane's
+    pendulum angle when the joint is one of a pair (``CROSS_JOINT``; NaN without it).  The layout
+    is learnt from a full decode and reused while the bytes before the positions are the same
+    (every message of a recording, usually), so a long bag is not decoded name by name."""
 
     def __init__(self, bag: str, joint: str | None, axis: str, sig: _Signals) -> None:
         self.bag, self.joint, self.axis, self.sig = bag, joint, axis, sig
         self.prefix = b''
         self.offset = -1
+        self.cross_offset = -1  # of the other plane's angle; -1: none
 
     def read(self, data: bytes) -> float:
         start = 12  # after the encapsulation and the stamp: the frame id, names, positions
         if self.offset > 0 and data[start:start + len(self.prefix)] == self.prefix:
-            return float(struct.unpack_from('<d', data, self.offset)[0])
+            value = float(struct.unpack_from('<d', data, self.offset)[0])
+            if self.cross_offset > 0:
+                self.sig.cross.append(float(struct.unpack_from('<d', data, self.cross_offset)[0]))
+            elif self.sig.angle == 'angle':
+                self.sig.cross.append(math.nan)
+            return value
         _, names, pos, _ = codec.read_joint_state(data)
         index = self._index(names)
         if index >= len(pos):
@@ -266,9 +278,14 @@ class _JointReader:
                                 f'only {len(pos)} position(s)')
         self.joint = names[index]
         self.sig.angle = 'angle' if self.joint.startswith('swing') else None
+        cross = CROSS_JOINT.get(self.joint)
+        cross_index = names.index(cross) if cross in names else len(pos)
         # the positions sequence: its count (uint32) then doubles aligned to 8 from byte 4
         end = codec.joint_state_positions_offset(data)
         self.prefix, self.offset = data[start:end], end + 8 * index
+        self.cross_offset = end + 8 * cross_index if cross_index < len(pos) else -1
+        if self.sig.angle == 'angle':
+            self.sig.cross.append(float(pos[cross_index]) if self.cross_offset > 0 else math.nan)
         return float(pos[index])
 
     def _index(self, names: list[str]) -> int:
@@ -335,7 +352,7 @@ def identify(bags: Sequence[str | Path], *, swing_topic: str = '/joint_states',
 
 def _bag_segments(bag: str, sig: _Signals, traces: list[tuple[FloatArray, FloatArray, FloatArray]]
                   ) -> list[Segment]:
-    ts, sw = np.asarray(sig.t_swing), np.asarray(sig.swing)
+    ts, sw, cr = np.asarray(sig.t_swing), np.asarray(sig.swing), np.asarray(sig.cross)
     tl, ln = np.asarray(sig.t_length), np.asarray(sig.length)
     out = []
     for a, b in free_segments(np.asarray(sig.t_command), np.asarray(sig.command), ts[-1]):
@@ -350,19 +367,42 @@ def _bag_segments(bag: str, sig: _Signals, traces: list[tuple[FloatArray, FloatA
                 spread = np.percentile(inside, 95) - np.percentile(inside, 5)
                 if spread > LENGTH_STEADY_M + 0.005 * length:
                     continue  # the hoist moved: not one pendulum
-        fit = fit_free_swing(ts[sel], sw[sel])
+        y, areal = sw[sel], 0.0
+        if cr.size and np.isfinite(cr[sel]).all():  # a swing in both planes precesses
+            y, areal = unprecessed(ts[sel], sw[sel], cr[sel])
+        fit = fit_free_swing(ts[sel], y)
         if fit is None:
             continue
         t_seg = ts[sel] - ts[sel][0]
-        traces.append((t_seg, sw[sel], fitted(t_seg, sw[sel], fit)))
+        traces.append((t_seg, y, fitted(t_seg, y, fit)))
         if sig.angle is not None:  # a pendulum's period grows with its amplitude: undo that
             w = 2 * math.pi * fit['frequency_hz']
             theta = fit['mid_amplitude'] / (w if sig.angle == 'rate' else 1.0)
-            fit['frequency_hz'] *= 1.0 + theta * theta / 16.0
+            minor = areal / (theta * w) if theta > 0.0 else 0.0
+            fit['frequency_hz'] *= 1.0 + (theta * theta + minor * minor) / 16.0
         out.append(Segment(bag, a, b, length, fit['frequency_hz'], fit['frequency_sd_hz'],
                            fit['damping_ratio'], fit['damping_sd'], fit['amplitude'],
                            fit.get('second_frequency_hz'), fit.get('second_damping_ratio')))
     return out
+
+
+def unprecessed(t: FloatArray, x: FloatArray, y: FloatArray) -> tuple[FloatArray, float]:
+    r"""A spherical pendulum's swing in both planes as one planar swing (docs/theory.md 5.1).
+
+    At small amplitude the orbit of :math:`z = \theta_x + i\theta_y` [rad] is an ellipse, of
+    semi-axes a and b, that precesses at :math:`\Omega = \tfrac38 h` in the sense of the orbit,
+    where :math:`h = \overline{\theta_x\dot\theta_y - \theta_y\dot\theta_x} = ab\,\omega`
+    [rad²/s] is the areal rate (Landau and Lifshitz, *Mechanics*, §32, problem 1).  One plane's
+    angle then beats at :math:`\omega \pm \Omega`: a 0.15 rad circular swing read 0.6 % fast.
+    Turned back by :math:`\Omega t` and onto the ellipse's major axis, the swing is planar at ω.
+
+    Returns the major-axis angle [rad] at ``t`` [s] and |h| [rad²/s], from which the minor
+    semi-axis is b = |h|/(aω).
+    """
+    areal = float(np.mean(x * np.gradient(y, t) - y * np.gradient(x, t)))
+    z = (x + 1j * y) * np.exp(-0.375j * areal * (t - t[0]))
+    major = 0.5 * np.angle(np.mean(z * z))
+    return (z * np.exp(-1j * major)).real, abs(areal)
 
 
 def _combine(segments: list[Segment]) -> Identification:
