@@ -663,3 +663,77 @@ def test_the_correction_never_drives_against_a_held_command():
         out.append(eng.tick(k * P)[1])
     assert min(out[6000:]) >= 0.0  # (-0.35 m/s before)
     assert out[-1] == pytest.approx(held, rel=1e-3)  # the debt paid by slowing, not reversing
+
+
+@pytest.mark.parametrize('back', ['reconfigure', 'length_back'])
+def test_a_kernel_handing_back_gives_back_what_its_takeover_forgave(back):
+    """Review finding (a seeded search, shrunk): on a ``shaper: none`` axis at 1 m/s a kernel
+    takes over (``two-piece``, or the stale-length fallback) and forgives its delay x speed;
+    when ``none`` came back while the axis moved, the stop shortened by that same amount, which
+    was booked as a debt and paid after the release: the axis ran on at full speed on a zero
+    command and rested 4.49 m (9.0 m, the fallback at 20 m) past the operator's integral."""
+    eng = engine(shaper='none', cable_length_m=5.0, length_timeout_s=2.0)
+    x = u_int = 0.0
+    for k in range(8000):
+        if back == 'reconfigure':
+            eng.set_length(k * P, 5.0)
+            if k in (300, 600):
+                eng.reconfigure(eng.config.replace(shaper={300: 'two-piece', 600: 'none'}[k]))
+        elif k == 0 or k >= 500:  # the length stream pauses 5 s: stale from 2 s to 5 s
+            eng.set_length(k * P, 5.0)
+        if k == 450:
+            assert eng.status().axes[0].delay_s > 1.0  # a kernel had taken over
+        eng.set_command(k * P, [1.0 if k < 900 else 0.0, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        u_int += eng._axes[0].u * DT
+    assert eng.idle
+    assert x == pytest.approx(u_int, abs=1e-3)  # (4.49 m and 8.98 m past before)
+
+
+def test_a_lost_operators_stop_keeps_its_kernel_when_the_length_goes_stale():
+    """Review finding (a seeded search): one outage silenced the commands and the cable length
+    while the axis ran at 1 m/s toward a soft limit; the command timeout began a shaped stop,
+    and 2 s later the stale-length fallback (a two-piece at max_length_m, 35 m) took over the
+    rest of it: the stop lengthened, nothing paid that back, and the axis rested 2.59 m past
+    the limit (2.69 m further than the same stop without the fallback, away from any limit).
+    The stop ends with the kernel it began with, where it would without the fallback; the
+    fallback takes over at rest."""
+    def outage(length_timeout_s, quiet):
+        eng = engine(shaper='zv', cable_length_m=5.0, length_timeout_s=length_timeout_s,
+                     max_length_m=35.0, command_timeout_s=0.5, soft_limits='linear.x=-20.0:10.0')
+        x, peak = 0.0, 0.0
+        for k in range(8000):
+            if k < quiet:
+                eng.set_length(k * P, 5.0)
+                eng.set_command(k * P, [1.0, 0, 0, 0, 0, 0])
+            eng.set_position(k * P, 0, x)
+            x += eng.tick(k * P)[0] * DT
+            peak = max(peak, x)
+        assert eng.idle
+        assert eng.status().axes[0].fallback == (length_timeout_s > 0.0)  # in force at rest
+        return x, peak
+
+    x, peak = outage(2.0, 940)
+    assert peak <= 10.0 - 0.05 + 1e-9  # (12.59 m before)
+    assert x == pytest.approx(outage(0.0, 940)[0], abs=1e-9)
+    assert outage(2.0, 300)[0] == pytest.approx(outage(0.0, 300)[0], abs=1e-9)  # (+2.69 m)
+
+
+def test_an_operator_push_after_a_moves_profile_cancels_its_closed_loop():
+    """Review finding (a seeded search): a lever pushed after a ``move_to``'s profile had played
+    into the kernel did not cancel the move (only a push while profile samples remained did), so
+    half a second after the axis rested the closed loop drove it back to the old target over
+    the operator's 4 m, at up to 0.68 m/s on a zero command."""
+    eng = engine(shaper='two-piece', cable_length_m=5.0)
+    x, rest = 0.0, None
+    for k in range(6000):
+        eng.set_position(k * P, 0, x)
+        if k == 1:
+            assert eng.move_to(0, 2.0) == ''
+        eng.set_command(k * P, [1.0 if 450 <= k < 850 else 0.0, 0, 0, 0, 0, 0])
+        x += eng.tick(k * P)[0] * DT
+        if k > 850 and rest is None and eng.idle:
+            rest = x
+    assert rest == pytest.approx(6.0, abs=1e-3)
+    assert x == pytest.approx(rest, abs=1e-9)  # (driven back to 2.0 m before)
+    assert eng.status().axes[0].distance_to_go == 0.0

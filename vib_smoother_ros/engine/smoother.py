@@ -154,7 +154,7 @@ class _Axis:
     __slots__ = ('c', 'delay', 'err', 'hold', 'kernel', 'limiting', 'move', 'move_end',
                  'move_target', 'offset', 'out', 'pending', 'pending_since', 'pipelines', 'plan',
                  'plan_hoist', 'plan_swing', 'plan_t0', 'pos', 'pos_ns', 'rest_ticks', 'retries',
-                 'shift', 'stop', 'u', 'w', 'x_cmd', 'y')
+                 'shift', 'stop', 'u', 'w', 'waived', 'x_cmd', 'y')
 
     def __init__(self) -> None:
         self.u = 0.0  # limited input [unit/s]
@@ -167,6 +167,7 @@ class _Axis:
         self.delay = 0.0  # [s]
         self.err = 0.0  # integral of (out - u) dt so far [unit]
         self.shift = 0.0  # travel error of a release now (distance_shift) [unit]
+        self.waived = 0.0  # what kernels taking over this move forgave, till it rests [unit]
         self.stop = 0.0  # stop distance [unit]
         self.limiting = False
         self.hold = 0.0  # the side (+1 or -1) whose soft limit holds the command; 0: none
@@ -312,6 +313,7 @@ class CommandSmoother:
         ax.kernel = None
         ax.delay = 0.0
         ax.u = ax.c = ax.w = ax.y = ax.out = ax.err = ax.shift = ax.stop = ax.hold = 0.0
+        ax.waived = 0.0
         self._cancel_move(ax)
 
     def restart_from_zero(self) -> None:
@@ -462,11 +464,14 @@ class CommandSmoother:
         if -deadband <= target <= deadband:
             target = 0.0
         operator = target
-        if ax.move:
-            if target != 0.0:  # the operator pre-empts the move, through the shaper
-                self._cancel_move(ax)
-            else:
-                target = ax.move.popleft()
+        if target != 0.0 and (ax.move or ax.move_end or not math.isnan(ax.move_target)):
+            # the operator pre-empts a move, through the shaper, for as long as it is under way:
+            # still playing, on its way to rest, or waiting to correct a move_to in closed loop
+            # (pushed after the profile had played, the closed loop later drove the axis back
+            # over the operator's 4 m on a zero command)
+            self._cancel_move(ax)
+        elif ax.move:
+            target = ax.move.popleft()
         held, ax.hold = ax.hold, 0.0
         warp = self._look and i in self._warpable
         limits = cfg.travel_limits[i]
@@ -485,7 +490,7 @@ class CommandSmoother:
             ax.limiting = False
             ax.stop = 0.0
             ax.rest_ticks += 1
-            ax.move_end = 0.0  # a target move ends at rest
+            ax.move_end = ax.waived = 0.0  # a target move ends at rest, and so does a waiver
             if kernel is not None and (kernel is not ax.kernel or warp != (
                     bool(ax.pipelines) and ax.pipelines[-1].warped)):
                 self._retune(ax, kernel, 0.0, warp)
@@ -497,11 +502,13 @@ class CommandSmoother:
             return 0.0
         ax.rest_ticks = 0
         unshaped = ax.delay == 0.0 and ax.y != 0.0  # moving with no kernel's delay
-        if stopping and not ax.move_end and unshaped:
-            # a stop on the engine's own account (a lost operator, a halt) ends as it began: a
-            # kernel taking over would add its delay x the speed to it, with nothing to pay that
-            # back (shaping switched on during such a stop left the axis 2.3 m past a soft
-            # limit); it takes over at rest
+        if stopping and not ax.move_end and not warp:
+            # a stop on the engine's own account (a lost operator, a halt) ends with the kernel
+            # it began with: another one would lengthen it by the change of delay x the speed,
+            # with nothing to pay that back (shaping switched on during such a stop left the
+            # axis 2.3 m past a soft limit, the stale-length fallback taking over 2.6 m); the
+            # new kernel takes over at rest.  (The look-ahead's kernel follows the hoist's
+            # course, which the stop predicted.)
             kernel = ax.kernel
         if ax.c != 0.0 and stopping and not ax.move_end:
             # a lost operator or a halt forgives the debt, and the correction paying it goes
@@ -526,6 +533,7 @@ class CommandSmoother:
         d = w - ax.w
         ax.c, ax.w = c, w
         entering = False
+        before, delayed = ax.shift, ax.delay > 0.0
         if kernel is None:  # pass-through or bypass: limits only
             ax.pipelines.clear()
             ax.kernel = None
@@ -535,7 +543,6 @@ class CommandSmoother:
               and len(ax.pipelines) == 1 and ax.pipelines[0].idle(t)):
             pass  # holding still at a steady command: nothing is on its way
         else:
-            before = ax.shift
             self._shape(ax, kernel, d, t, warp)
             entering = unshaped and ax.delay > 0.0 and not ax.move_end  # a kernel takes over
         if not math.isfinite(ax.y):  # no input makes one, but NaN would pass the speed clamp
@@ -555,7 +562,17 @@ class CommandSmoother:
             # (forgiven, it carried the axis 1.03 m past the limit).
             share = min(ax.u / ax.w, 1.0) if ax.u * ax.w > 0.0 else 0.0
             booked = share * (ax.shift - before)
-            ax.forgive(booked - self._part_past_limit(ax, limits, 0.0, booked))
+            waived = booked - self._part_past_limit(ax, limits, 0.0, booked)
+            ax.forgive(waived)
+            ax.waived += waived
+        elif delayed and ax.delay == 0.0 and ax.waived * (ax.shift - before) < 0.0:
+            # the kernel hands the axis back to unshaped (bypass, shaper none, a length back from
+            # stale): its stop no longer adds the delay x speed its takeover forgave, and that
+            # is no debt either (booked, it was paid after the release: the axis ran on at full
+            # speed on a zero command and rested 4.5 m past the operator's integral)
+            back = -math.copysign(min(abs(ax.shift - before), abs(ax.waived)), ax.waived)
+            ax.forgive(back)
+            ax.waived += back
         return ax.out
 
     def _part_past_limit(self, ax: _Axis, limits: tuple[float, float] | None, ahead: float,
