@@ -149,6 +149,18 @@ def test_bad_input_is_one_line_and_exit_2(args, word):
     one_line_error(run(*args, check=False), word)
 
 
+@pytest.mark.parametrize('value', ['.inf', '-.inf', '.nan', '2.0'])
+def test_an_integer_parameter_given_a_float_is_one_line(tmp_path, value):
+    """Review finding: ``derivatives: .inf`` in a params file ended ``replay`` in an
+    OverflowError traceback (int(inf)); every float for an integer parameter is one line."""
+    params = tmp_path / 'p.yaml'
+    text = (ROOT / 'config' / 'bridge_crane.yaml').read_text()
+    params.write_text(text.replace('    derivatives: 1\n', f'    derivatives: {value}\n'))
+    assert params.read_text() != text
+    one_line_error(run('replay', ROOT / 'bags' / 'full_speed', '--params', params, '--output',
+                       tmp_path / 'out', check=False), 'derivatives must be an integer')
+
+
 def test_a_bad_view_port_is_refused_before_ros_is_imported():
     """Review finding: the port was checked after foxglove and rclpy were imported, so a machine
     without them answered a typo with a traceback.  One line, exit 2, and no rclpy loaded."""

@@ -81,12 +81,12 @@ class ParamSpec:
             return value
         if isinstance(value, bool) or not isinstance(value, int | float | str):
             raise ParamError(f'{self.name} must be a number, got {value!r}')
+        if kind is int and isinstance(value, float):  # (int(inf) raised OverflowError)
+            raise ParamError(f'{self.name} must be an integer, got {value!r}')
         try:
             x = float(value) if kind is float else int(value)
         except ValueError:
             raise ParamError(f'{self.name} must be a number, got {value!r}') from None
-        if kind is int and (isinstance(value, float) or x != float(value)):
-            raise ParamError(f'{self.name} must be an integer, got {value!r}')
         if not math.isfinite(x) or (self.lo is not None and x < self.lo) or (
                 self.hi is not None and x > self.hi):
             raise ParamError(f'{self.name} = {value!r} is outside [{self.lo}, {self.hi}]')
