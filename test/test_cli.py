@@ -142,6 +142,10 @@ def test_sensitivity_band_and_plot(tmp_path):
       '--max-acceleration', '0.5', '--output', 'm.csv'), 'a move of 0 sends nothing'),
     (('move', '--distance', '1e12', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
+    (('move', '--distance', '1e307', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
+      '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
+    (('move', '--distance=-1e308', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
+      '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):

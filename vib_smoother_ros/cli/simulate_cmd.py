@@ -217,13 +217,15 @@ def run_move(args: argparse.Namespace) -> None:
     period = driver.period_ns
     driver.move(0, 0, args.distance)
     samples: list[float] = []
-    limit = round((config.settle_s() + trapezoid_duration_s(
-        args.distance, args.max_velocity, args.max_acceleration) + 10.0) * rate)
+    limit = 0
     k = 0
     while k < 2 or not driver.engine.idle:
         tick = driver.tick(k * period)
         if driver.engine.status().refused_moves:
             raise CliError(f'move refused: {driver.engine.status().last_refusal}')
+        if k == 0:  # planned, not refused (a 1e307 m move's tick count overflowed before)
+            limit = round((config.settle_s() + trapezoid_duration_s(
+                args.distance, args.max_velocity, args.max_acceleration) + 10.0) * rate)
         samples.append(float(tick.command[0]))
         k += 1
         if k > limit:
