@@ -146,6 +146,12 @@ def test_sensitivity_band_and_plot(tmp_path):
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
     (('move', '--distance=-1e308', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity',
       '1', '--max-acceleration', '0.5', '--output', 'm.csv'), 'longer than the longest move'),
+    # named as given, not as the hidden staging folder (/proc/.x.csv.partial-29484)
+    (('move', '--distance', '1', '--shaper', 'zv', '--frequency', '0.5', '--max-velocity', '1',
+      '--max-acceleration', '0.5', '--output', '/proc/x.csv'), '/proc/x.csv: cannot write in'),
+    (('replay', str(ROOT / 'bags' / 'full_speed'), '--params',
+      str(ROOT / 'config' / 'bridge_crane.yaml'), '--output', '/proc/a/out'),
+     '/proc/a/out: cannot write in /proc/a'),
     (('identify', 'missing', '--output', 'x.png', '--plot', 'x.png'), 'the same file'),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word):

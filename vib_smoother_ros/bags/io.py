@@ -363,9 +363,13 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
     out = check_output(path, overwrite=overwrite, inputs=inputs, kind=kind)
     out = out.parent.resolve() / out.name  # a/../b: no folder a, and b is not taken for new
     made = [p for p in out.parents if not p.exists()]  # innermost first
-    out.parent.mkdir(parents=True, exist_ok=True)
     stage = out.with_name(f'.{out.name}.partial-{os.getpid()}')
-    stage.mkdir()
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        stage.mkdir()
+    except OSError as err:  # named so, not as the hidden staging folder the user never gave
+        _remove_if_empty(made)
+        raise BagError(f'{out}: cannot write in {out.parent} ({err.strerror or err})') from None
     try:
         built = stage / out.name
         yield built
@@ -385,9 +389,15 @@ def staged(path: str | Path, *, overwrite: bool = False, inputs: Iterable[str | 
         if not stranded:
             shutil.rmtree(stage, ignore_errors=True)
         if not out.exists():
-            for folder in made:
-                with suppress(OSError):  # not empty: someone else's by now
-                    folder.rmdir()
+            _remove_if_empty(made)
+
+
+def _remove_if_empty(folders: Iterable[Path]) -> None:
+    """Remove the folders (innermost first) that are still empty; a full one is someone else's
+    by now, and kept."""
+    for folder in folders:
+        with suppress(OSError):
+            folder.rmdir()
 
 
 @contextmanager
