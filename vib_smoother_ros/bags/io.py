@@ -87,6 +87,25 @@ def _one_line(path: Path, err: BaseException, what: str) -> BagError:
     return BagError(f'{path}: {what} ({why})'.splitlines()[0])
 
 
+def _check_bag(path: Path) -> None:
+    """Refuse, in words, what is no bag at all before a reader tries it (a folder without
+    ``metadata.yaml`` read "Expected metadata file ... does not exist" naming the folder; an
+    8-byte MCAP file, "TypeError: ord() expected a character")."""
+    if not path.exists():
+        raise BagError(f'{path}: no such bag')
+    if path.is_dir() and not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a bag (a rosbag2 folder holds a metadata.yaml)')
+    for f in storage_files(path):
+        if f.suffix != '.mcap':
+            continue
+        with f.open('rb') as fh:
+            head = fh.read(len(MAGIC))
+        size = f.stat().st_size
+        if head != MAGIC or size < 2 * len(MAGIC) + FOOTER_LEN:
+            raise BagError(f'{f}: not an MCAP file, or truncated ({size} bytes'
+                           f'{"" if head == MAGIC else ", no MCAP magic at the start"})')
+
+
 def bag_topics(path: str | Path) -> dict[str, str]:
     """Topic -> message type of a bag.
 
@@ -96,8 +115,7 @@ def bag_topics(path: str | Path) -> dict[str, str]:
         Missing, truncated or corrupt bag.
     """
     path = Path(path)
-    if not path.exists():
-        raise BagError(f'{path}: no such bag')
+    _check_bag(path)
     try:
         with Reader(path) as reader:
             return {c.topic: c.msgtype for c in reader.connections}
@@ -116,8 +134,7 @@ def iter_messages(path: str | Path, topics: Iterable[str] | None = None
         damaged part-way raises when the reading gets there.
     """
     path = Path(path)
-    if not path.exists():
-        raise BagError(f'{path}: no such bag')
+    _check_bag(path)
     try:
         reader = Reader(path)
         reader.open()
@@ -272,6 +289,7 @@ def within_gap(bag: str | Path, msgs: Iterator[RawMessage], max_gap_s: float,
 def bag_span(path: str | Path) -> tuple[int, int, int]:
     """Start and end [ns] and message count of a bag, from its metadata (no reading)."""
     path = Path(path)
+    _check_bag(path)
     try:
         with Reader(path) as reader:
             return int(reader.start_time), int(reader.end_time), int(reader.message_count)
