@@ -247,7 +247,8 @@ def test_bad_bags_give_one_line_and_no_partial_output(tmp_path, damage):
         assert 'Traceback' not in proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
         assert str(bag) in proc.stderr
-        assert says in proc.stderr and not (says and 'Error:' in proc.stderr), proc.stderr
+        assert says in proc.stderr
+        assert not (says and 'Error:' in proc.stderr), proc.stderr
         assert not out.exists()
         assert not list(tmp_path.glob('.out.partial*'))
 

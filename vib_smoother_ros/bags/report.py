@@ -292,8 +292,9 @@ def format_report(rep: Report) -> str:
                          'residual)')
     lines.append('  (d: m, or rad for a turning axis; coast: travel after the operator released; '
                  'travel: of the')
-    lines.append('  move; peak acc and jerk: of the drive command; settle "-": not settled within '
-                 'the window)')
+    lines.append('  move; peak acc and jerk: of the drive command; all along the axis that went '
+                 'furthest;')
+    lines.append('  settle "-": not settled within the window)')
     if s['running_at_end_s'] is not None:
         lines.append(f'  (a move from {s["running_at_end_s"]:.2f} s was still running when the bag '
                      'ended: not reported)')

@@ -6,7 +6,10 @@ peak swing from rest for ``RESIDUAL_WINDOW_S`` (or until ``until``); ``peak_swin
 peak over the move and that window, so never below the residual; ``settle_s`` runs from rest until
 the swing stays below ``SETTLE_TOLERANCE``, NaN when it does not within the window;
 ``distance_m`` is the travel of the move and ``stop_distance_m`` the travel after the release,
-both along the axis that travelled furthest (m or rad), ``main_axis`` its index.  A move whose
+both along the axis that travelled furthest (its path, m or rad: a move there and back is along
+the axis it went), ``main_axis`` its index; ``peak_acceleration`` and ``peak_jerk`` are the drive
+command's along that axis too (of every axis together, a hoist that passes through unshaped
+gave a shaped trolley move a jerk of 28.6 m/s³, and a tower crane mixed rad with m).  A move whose
 drive command is still moving at its last sample (the next move began, or the record ended,
 before it came to rest) is ``cut_short``: its rest is that last sample, and its delay, settling
 time, residual and duration (``move_s``), which it does not show, are NaN.
@@ -77,12 +80,12 @@ def move_metrics(t: FloatArray, command: FloatArray, t_swing: FloatArray, swing:
     op_end = float(t[last]) if operator_end_s is None else operator_end_s
     dt = np.diff(t)
     travel = (cmd[:-1] * dt[:, None]).sum(axis=0)
-    main = int(np.argmax(np.abs(travel)))
+    main = int(np.argmax((np.abs(cmd[:-1]) * dt[:, None]).sum(axis=0)))
     after = t[:-1] >= op_end
     dist = float(abs(travel[main]))
     coast = float(abs((cmd[:-1][after, main] * dt[after]).sum()))
     step = float(np.median(dt))
-    acc = np.diff(mag) / step
+    acc = np.diff(cmd[:, main]) / step
     jerk = np.diff(acc) / step
     res_end = min(until_s, rest + RESIDUAL_WINDOW_S)
     in_res = (ts >= rest) & (ts < res_end)
