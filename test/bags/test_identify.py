@@ -428,3 +428,19 @@ def test_a_swing_in_both_planes_is_identified_at_the_pendulums_frequency(tmp_pat
     true = pendulum_hz(length_m=length)
     assert abs(ident.segments[0].frequency_hz / true - 1.0) < 3e-5
     assert abs(ident.damping_ratio) < 1e-4
+
+
+def test_the_closed_form_transition_is_the_matrix_exponential():
+    """model_swing's closed-form e^(Ah) against scipy's expm (the reference it replaced): an
+    oscillation, heavy damping, critical damping, a pumped growth and tiny steps."""
+    from scipy.linalg import expm
+
+    from vib_smoother_ros.bags.identify import oscillator_transition
+    rng = np.random.default_rng(3)
+    w = np.r_[rng.uniform(0.1, 40.0, 200), 2.0, 2.0, 2.0, 1.0]
+    c = np.r_[rng.uniform(-1.0, 90.0, 200), 4.0, 4.0 + 1e-9, -0.3, 0.0]
+    h = np.r_[rng.uniform(1e-6, 0.5, 200), 0.01, 0.02, 0.1, 1e-9]
+    got = oscillator_transition(w, c, h)
+    for k in range(w.size):
+        ref = expm(np.array([[0.0, 1.0], [-w[k] ** 2, -c[k]]]) * h[k]).ravel()
+        assert got[k] == pytest.approx(ref, rel=1e-9, abs=1e-12), k

@@ -42,7 +42,6 @@ from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 from numba import njit
-from scipy.linalg import expm
 from scipy.signal import lfilter
 
 from vib_smoother_ros import codec
@@ -487,13 +486,33 @@ def model_swing(t: FloatArray, velocity: FloatArray, frequency_hz: FloatArray,
         levels, index = np.unique(column, return_inverse=True)
         codes = codes * levels.size + index
     _, first, which = np.unique(codes, return_index=True, return_inverse=True)
-    mats = np.empty((first.size, 4))
-    for j, (f, h, p) in enumerate(keys[first].tolist()):
-        w = 2 * math.pi * f
-        mats[j] = expm(np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w - p]]) * h).ravel()
-    each = mats[which]
+    f, h, p = keys[first].T
+    w = 2 * math.pi * f
+    each = oscillator_transition(w, 2.0 * damping_ratio * w + p, h)[which]
     kicks = -gain * np.diff(velocity, prepend=0.0)
     return _propagate(np.ascontiguousarray(kicks, dtype=np.float64), each)
+
+
+def oscillator_transition(w: FloatArray, c: FloatArray, h: FloatArray) -> FloatArray:
+    r"""Row-major :math:`e^{Ah}` of :math:`A = [[0, 1], [-\omega^2, -c]]` per element, in closed
+    form: with :math:`\alpha = -c/2` and :math:`\gamma^2 = c^2/4 - \omega^2`,
+    :math:`e^{Ah} = e^{\alpha h}(\cosh(\gamma h)\,I + \tfrac{\sinh \gamma h}{\gamma}(A - \alpha I))`,
+    with cos and sin for an oscillation (:math:`\gamma` imaginary) and :math:`h` for
+    :math:`\sinh(\gamma h)/\gamma` at :math:`\gamma = 0`.  ``w`` [rad/s], ``c`` [1/s] and
+    ``h`` [s] broadcast; returns (n, 4).  (scipy's expm, once per distinct row, took 20 of 23 s
+    of a commissioning bag's identify on a busy machine: its BLAS calls stalled.)"""
+    w, c, h = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (w, c, h)))
+    alpha = -0.5 * c
+    g2 = 0.25 * c * c - w * w
+    gamma = np.sqrt(np.abs(g2))
+    gh = gamma * h
+    osc = g2 < 0.0
+    cosh = np.where(osc, np.cos(gh), np.cosh(np.where(osc, 0.0, gh)))
+    sinh = np.where(osc, np.sin(gh), np.sinh(np.where(osc, 0.0, gh)))
+    s = np.where(gamma * h > 1e-12, sinh / np.where(gamma > 0.0, gamma, 1.0), h)
+    e = np.exp(alpha * h)
+    return np.stack([e * (cosh - alpha * s), e * s, -e * w * w * s,
+                     e * (cosh + (-c - alpha) * s)], axis=-1).reshape(-1, 4)
 
 
 @njit(cache=True)
