@@ -205,13 +205,14 @@ def test_report_reduction_against_an_unshaped_reference(tmp_path):
 
 
 @pytest.mark.parametrize('damage', ['missing', 'truncated', 'corrupt', 'no_cmd_vel', 'not_a_bag',
-                                    'magic_only', 'no_metadata'])
+                                    'magic_only', 'no_metadata', 'summary'])
 def test_bad_bags_give_one_line_and_no_partial_output(tmp_path, damage):
     """Missing, truncated or corrupt bags and bags without the topics: one line, exit 2, and no
     output bag left behind (it is written under a temporary name and renamed at the end).  A
     review (2026-12-22): an MCAP file cut to its 8-byte magic read "TypeError: ord() expected a
-    character", and a folder without metadata.yaml "Expected metadata file ... does not
-    exist"; now they say what they are."""
+    character", a folder without metadata.yaml "Expected metadata file ... does not exist",
+    and a summary section zeroed over 20 bytes, against its CRC, read as if whole; now they say
+    what they are."""
     bag = tmp_path / 'in'
     if damage != 'missing':
         write_scenario(scenarios()[0], tmp_path)
@@ -237,8 +238,12 @@ def test_bad_bags_give_one_line_and_no_partial_output(tmp_path, damage):
             mcap.write_bytes(raw[:8])
         elif damage == 'no_metadata':
             (bag / 'metadata.yaml').unlink()
+        elif damage == 'summary':  # 20 bytes into the summary section, the footer untouched
+            start = struct.unpack_from('<Q', raw, len(raw) - 37 + 9)[0]
+            mcap.write_bytes(raw[:start + 30] + bytes(20) + raw[start + 50:])
     says = {'magic_only': 'not an MCAP file, or truncated (8 bytes)',
-            'no_metadata': 'not a bag (a rosbag2 folder holds a metadata.yaml)'}.get(damage, '')
+            'no_metadata': 'not a bag (a rosbag2 folder holds a metadata.yaml)',
+            'summary': 'damaged bag (its summary section fails its CRC'}.get(damage, '')
     out = tmp_path / 'out'
     for args in (('replay', str(bag), '--params', str(ROOT / 'config' / 'bridge_crane.yaml'),
                   '--output', str(out)), ('report', str(bag))):
@@ -247,8 +252,9 @@ def test_bad_bags_give_one_line_and_no_partial_output(tmp_path, damage):
         assert 'Traceback' not in proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
         assert str(bag) in proc.stderr
-        assert says in proc.stderr
-        assert not (says and 'Error:' in proc.stderr), proc.stderr
+        expect = '' if damage == 'summary' and args[0] == 'report' else says  # (no run: unread)
+        assert expect in proc.stderr
+        assert not (expect and 'Error:' in proc.stderr), proc.stderr
         assert not out.exists()
         assert not list(tmp_path.glob('.out.partial*'))
 

@@ -185,6 +185,9 @@ def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
     try:
         with files[0].open('rb') as fh:
             layout = _summary(fh, files[0].stat().st_size)
+    except _SummaryCrcError as err:
+        raise BagError(f'{files[0]}: damaged bag ({err}; `mcap recover` may rebuild it)'
+                       ) from None
     except (OSError, ValueError, struct.error):
         return None  # rosbags opened it: let it read it
     if layout is None:
@@ -194,10 +197,22 @@ def _chunked(path: Path, topics: set[str]) -> Iterator[RawMessage] | None:
     return _chunk_messages(path, files[0], wanted, chunks)
 
 
+class _SummaryCrcError(ValueError):
+    """The summary section fails its CRC: its chunk index cannot be trusted to name every
+    chunk."""
+
+
 def _summary(fh: Any, size: int) -> tuple[dict[int, tuple[str, str]], list[tuple[int, int]]
                                           ] | None:
     """Channels (id -> topic, type) and chunks (offset, length) from the summary section, or
-    None when the chunks are compressed or overlap in time."""
+    None when the chunks are compressed or overlap in time.
+
+    Raises
+    ------
+    _SummaryCrcError
+        When the footer's summary CRC (non-zero) does not match the summary section and the
+        footer's fields before it (a damaged index could leave chunks out unseen).
+    """
     fh.seek(size - FOOTER_LEN)
     tail = fh.read(FOOTER_LEN)
     if tail[-8:] != MAGIC or tail[0] != OP_FOOTER:
@@ -207,6 +222,9 @@ def _summary(fh: Any, size: int) -> tuple[dict[int, tuple[str, str]], list[tuple
         return None
     fh.seek(start)
     buf = fh.read(size - FOOTER_LEN - start)
+    crc = U32.unpack_from(tail, 25)[0]  # after the opcode, length and two offsets
+    if crc and zlib.crc32(tail[:25], zlib.crc32(buf)) != crc:
+        raise _SummaryCrcError('its summary section fails its CRC')
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
     index: list[tuple[int, int, int, int]] = []
