@@ -403,6 +403,7 @@ def test_design_refuses_what_the_node_refuses(args, words):
     ('x,y\n1,2\n', ['"t"', ':1']),
     ('t,linear.q\n0,1\n', ['columns']),
     ('t,linear.x\n0,abc\n', ['not a number', ':2']),
+    ('t,linear.x\n0,1_0\n', ['not a number', ':2']),  # float() read 10
     ('t,linear.x\n1,0\n0,1\n', ['goes back', ':3']),
     ('t,linear.x\n', ['no data']),
     ('t,linear.x\ninf,0\n', ['not finite', ':2']),
@@ -667,6 +668,7 @@ def test_every_shipped_config_loads_into_simulate(tmp_path, config):
     (('gantry',), 'valid: bridge_crane'), (('bridge_crane', '--set', 'cable=3'), 'valid:'),
     (('bridge_crane', '--set', 'cable_length_m=-3'), 'outside'),
     (('bridge_crane', '--set', 'planar=maybe'), 'true or false'),
+    (('bridge_crane', '--set', 'cable_length_m='), 'NAME=VALUE'),  # ("got None" before)
     (('tower_crane', '--set', 'planar=true'), 'slewing jib'),
     (('pendulum_sloshing', '--set', 'hinge_offset_m=10', '--set', 'cable_length_m=0.1'),
      'may not exceed cable_length_m')])

@@ -87,6 +87,8 @@ def rows(path: str | Path, *, max_gap_s: float = math.inf
                     if not text:
                         raise CliError(f'{path}:{line}: empty {name!r} cell')
                     try:
+                        if '_' in text:  # float() reads '1_0' as 10: no log means that
+                            raise ValueError(text)
                         value = float(text)
                     except ValueError:
                         raise CliError(f'{path}:{line}: {name} = {text[:40]!r} is not a number'

@@ -100,7 +100,7 @@ def plant_from_args(args: argparse.Namespace) -> Plant:
             print(f'vib-smoother: warning: {w}', file=sys.stderr)
     for item in args.set:
         name, sep, value = item.partition('=')
-        if not sep:
+        if not sep or not value.strip():
             raise CliError(f'--set takes NAME=VALUE, got {item!r}')
         values[name.strip()] = parse_value(value.strip())
     return make_plant(args.plant, values)
