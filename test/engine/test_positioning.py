@@ -737,3 +737,26 @@ def test_an_operator_push_after_a_moves_profile_cancels_its_closed_loop():
     assert rest == pytest.approx(6.0, abs=1e-3)
     assert x == pytest.approx(rest, abs=1e-9)  # (driven back to 2.0 m before)
     assert eng.status().axes[0].distance_to_go == 0.0
+
+
+@pytest.mark.parametrize(('start', 'change', 'delay_s'), [
+    ({}, {'shaper': 'two-piece'}, 4.49), ({}, {'cable_length_m': 20.0}, 2.24),
+    ({'mode': 'bypass'}, {'mode': 'shaping'}, 1.12)])
+def test_a_kernel_that_would_carry_the_stop_past_a_soft_limit_takes_over_at_rest(
+        start, change, delay_s):
+    """A change that lengthens the stop at 1 m/s, 1.5 m before a soft limit (zv to two-piece,
+    a cable of 5 m to 20 m, shaping switched on): the new kernel took over at speed, and the
+    axis passed the limit by 2.43 m, 0.37 m and 0.62 m before the correction brought it back
+    (5.0 m at most in a seeded search).  It takes over at rest, or once its stop fits."""
+    eng = engine(shaper='zv', cable_length_m=5.0, soft_limits='linear.x=-20.0:10.0', **start)
+    x, peak = 0.0, 0.0
+    for k in range(9000):
+        eng.set_position(k * P, 0, x)
+        eng.set_command(k * P, [1.0 if k < 4000 else 0.0, 0, 0, 0, 0, 0])
+        if k == 980:
+            eng.reconfigure(eng.config.replace(**change))
+        x += eng.tick(k * P)[0] * DT
+        peak = max(peak, x)
+    assert peak <= 10.0 - 0.05 + 1e-9
+    assert eng.idle
+    assert eng.status().axes[0].delay_s == pytest.approx(delay_s, abs=0.01)  # in force at rest

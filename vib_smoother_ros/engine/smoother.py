@@ -510,6 +510,15 @@ class CommandSmoother:
             # new kernel takes over at rest.  (The look-ahead's kernel follows the hoist's
             # course, which the stop predicted.)
             kernel = ax.kernel
+        elif (kernel is not None and kernel is not ax.kernel and not warp and limits is not None
+              and not math.isnan(ax.offset) and ax.w != 0.0 and kernel.delay_s > ax.delay
+              and self._past_limit(limits, self._stop_position(ax)
+                                   + (kernel.delay_s - ax.delay) * ax.w, ax.w) > 0.0):
+            # a kernel that would carry the stop past a soft limit (its longer delay x the speed:
+            # a longer cable or shaper, shaping switched on) takes over at rest, or once its
+            # stop fits: taking over at speed, it carried the axis up to 5 m past the limit
+            # before the correction brought it back
+            kernel = ax.kernel
         if ax.c != 0.0 and stopping and not ax.move_end:
             # a lost operator or a halt forgives the debt, and the correction paying it goes
             # with it: folded into the input (w unchanged, no step), it ramps to zero with the
