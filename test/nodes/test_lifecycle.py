@@ -80,6 +80,47 @@ def test_smoother_lifecycle_configure_activate_deactivate_cleanup_shutdown(ros, 
 
 
 @pytest.mark.ros
+def test_a_reactivation_soon_after_the_stop_drained_ramps_from_zero(ros, procs):
+    """A live review: re-activated 0.3-0.7 s after its deactivate's stop had drained, with the
+    operator pushing meanwhile, the node caught the silence up as late ticks, and its first
+    command stepped by the acceleration limit x the silence (0.30 m/s on a limits-only axis
+    after 0.71 s, a false 'overloaded' after it).  It starts its clock again: a ramp."""
+    import time
+
+    procs.start('smoother_node', '-p', 'cable_length_m:=1.0', '-p', 'drive_timeout_s:=3.0',
+                '-p', 'max_acceleration:=[0.5,0.5,0.5,0.5,0.5,0.5]', name='smoother')
+    out, arrived = [], []
+    ros.node.create_subscription(
+        Twist, 'cmd_vel_smoothed', lambda m: (out.append(m), arrived.append(time.monotonic())),
+        RELIABLE)
+    cmd = ros.node.create_publisher(Twist, 'cmd_vel', 10)
+    lc = Lifecycle(ros, 'smoother')
+    ros.spin_until(lambda: lc.state() == 'active', 15.0, 'active')
+    ros.wait_matched(cmd)
+    move = Twist()
+    move.linear.x = move.linear.z = 0.5  # the hoist passes through, the limits only
+
+    def push(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            cmd.publish(move)
+            ros.spin_for(0.02)
+    push(1.5)
+    assert out[-1].linear.z > 0.4
+    assert lc.transition(Transition.TRANSITION_DEACTIVATE)
+    ros.spin_until(lambda: arrived and time.monotonic() - arrived[-1] > 0.1 and out[-1].linear.x
+                   == 0.0, 20.0, 'the shaped stop to drain')
+    drained = len(out)
+    push(0.5)  # deactivated: not acted on, and nothing published
+    assert len(out) == drained
+    assert lc.transition(Transition.TRANSITION_ACTIVATE)
+    push(0.5)
+    z = np.array([0.0] + [m.linear.z for m in out[drained:]])
+    assert z[-1] > 0.1
+    assert np.abs(np.diff(z)).max() <= 3 * 1.1 * 0.5 / 100  # a late tick or two (0.3 before)
+
+
+@pytest.mark.ros
 def test_plant_node_is_a_lifecycle_node(ros, procs):
     """plant_node autostarts to active and answers get_state."""
     procs.start('plant_node', name='plant')

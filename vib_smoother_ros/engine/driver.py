@@ -257,6 +257,14 @@ class Driver:
         """Halt (shaped stop, commands not acted on) or resume; the lifecycle's deactivate."""
         self.engine.set_halt(halted)
 
+    def restart_clock(self) -> None:
+        """The caller stopped ticking on purpose once the output had come to rest (an inactive
+        node): the next tick starts the grid again, with nothing to catch up.  The drive was
+        sent zero and then nothing, so the silence is neither late ticks (caught up, the
+        commands received meanwhile stepped the first output by the acceleration limit times
+        the silence: 0.3 m/s on a hoist re-activated after 0.7 s) nor a stall."""
+        self._next_ns = self._last_ns = None
+
     def _apply_until(self, now_ns: int) -> None:
         eng = self.engine
         q = self._queue
@@ -297,8 +305,8 @@ class Driver:
         period = self._period_ns
         if self._next_ns is None or self._last_ns is None:
             self._next_ns = now_ns
-            if self.x is not None:  # the plant's initial state: measured at the first tick
-                self._feed_plant(now_ns, self.x)
+            if self.x is not None and self._tick_index == 0:  # the plant's initial state:
+                self._feed_plant(now_ns, self.x)  # measured at the first tick
         elif now_ns < self._last_ns:
             st.clock_jumps += 1
             self._warn(now_ns, f'clock jumped back {(self._last_ns - now_ns) / NS_PER_S:.3g} s')

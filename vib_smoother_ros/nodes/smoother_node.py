@@ -187,6 +187,7 @@ class SmootherNode(LifecycleNode):
         self._driver.halt(False)
         self._stopping = False
         if not self._publishing:  # (re-activated during the shaped stop: it goes on from there)
+            self._driver.restart_clock()  # silent since the stop drained: nothing to catch up
             self._driver.note(self._now_ns(), 'restarted: the output began at zero; the drive '
                               'may still hold the previous command')
         self._publishing = True
