@@ -209,6 +209,25 @@ def test_estop_zeroes_within_one_tick_latches_and_releases(ros, procs):
 
 
 @pytest.mark.ros
+def test_an_estop_republished_and_released_is_one_engage_and_one_release(ros, procs):
+    """A live review: a panel that republishes its state (README, Limitations) sent engaged,
+    engaged again 0.2 s later, then released; every sample reaches both e-stop subscriptions,
+    and where the copies interleaved, the late copy of the repeat re-engaged the node after its
+    release: 26-32 log lines, ERRORs included, for 10 presses.  One line per change now."""
+    h = Harness(ros, procs, {})
+    h.send(0.0, 0.5)
+    for _ in range(10):
+        h.estop.publish(Bool(data=True))
+        h.send(0.0, 0.2)
+        h.estop.publish(Bool(data=True))
+        h.estop.publish(Bool(data=False))
+        h.send(0.0, 0.2)
+    log = procs.log('smoother')
+    assert log.count('e-stop: output zeroed and latched') == 10, log[-3000:]
+    assert log.count('e-stop released') == 10
+
+
+@pytest.mark.ros
 def test_command_timeout_gives_a_shaped_stop(ros, procs):
     """No command for command_timeout_s: the output decays through the shaper to exactly 0."""
     h = Harness(ros, procs, {'max_acceleration': [0.5] * 6, 'command_timeout_s': 0.3})

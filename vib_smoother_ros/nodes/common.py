@@ -164,20 +164,35 @@ class AdaptiveSubscription:
     received), none when nobody publishes -- never an incompatible-QoS warning on either side.
 
     It sits beside a best-effort volatile subscription that matches everything; that one's
-    ``matched`` events trigger :meth:`update`.
+    ``matched`` events trigger :meth:`update`.  So a sample may arrive twice, once on each, and
+    the two deliveries interleave; for a topic that carries a state (``changes_only``) each
+    subscription passes on only the samples that differ from its own last one, so a late copy of
+    a repeated state cannot undo a newer one heard on the other (an e-stop republished as engaged
+    and then released was re-engaged by the copy, 3-6 times in 10, a live review).
     """
 
     def __init__(self, node: Node, msg_type: Any, topic: str,
-                 callback: Callable[[bytes], None]) -> None:
+                 callback: Callable[[bytes], None], *, changes_only: bool = False) -> None:
         self.node = node
         self.msg_type = msg_type
         self.topic = topic
         self.callback = callback
+        self.changes_only = changes_only
         self.sub: Subscription | None = None
         self.qos: tuple[object, object] | None = None
+        self.last: dict[str, bytes] = {}  # per subscription, the last sample passed on
         self.base = node.create_subscription(
-            msg_type, topic, callback, ANY_QOS, raw=True,
+            msg_type, topic, self._deliver('base'), ANY_QOS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(matched=lambda _info: self.update()))
+
+    def _deliver(self, via: str) -> Callable[[bytes], None]:
+        def deliver(data: bytes) -> None:
+            if self.changes_only:
+                if self.last.get(via) == data:
+                    return
+                self.last[via] = data
+            self.callback(data)
+        return deliver
 
     def update(self) -> None:
         """Re-read the publishers' QoS and recreate the subscription if it should change."""
@@ -197,6 +212,7 @@ class AdaptiveSubscription:
         if self.sub is not None:
             self.node.destroy_subscription(self.sub)
             self.sub = None
+        self.last.pop('adaptive', None)  # a new subscription: its first sample is news
         self.qos = wanted
         if wanted is not None:
             qos = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
@@ -205,7 +221,7 @@ class AdaptiveSubscription:
             # update destroys it made the EventsExecutor take it from a destroyed handle and
             # end the node (InvalidHandle, seen in CI when a best-effort e-stop publisher came)
             self.sub = self.node.create_subscription(
-                self.msg_type, self.topic, self.callback, qos, raw=True,
+                self.msg_type, self.topic, self._deliver('adaptive'), qos, raw=True,
                 event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 

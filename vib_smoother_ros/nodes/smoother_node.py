@@ -107,7 +107,8 @@ class SmootherNode(LifecycleNode):
         self.add_post_set_parameters_callback(self._apply_params)
         self._guard_transitions()
         # for the node's whole life: an e-stop while unconfigured latches the next configure
-        self._estop_sub = AdaptiveSubscription(self, Bool, messages.ESTOP, self._on_estop)
+        self._estop_sub = AdaptiveSubscription(self, Bool, messages.ESTOP, self._on_estop,
+                                               changes_only=True)
         if self._settings.autostart:
             self.trigger_configure()
             self.trigger_activate()
