@@ -85,7 +85,7 @@ smoother:
     position_joints: ""
     # joint of the swing JointState that tuning measured tracks (read-only)
     swing_joint: "swing_x"
-    # parameters that refuse changes at run time, e.g. ["max_velocity", "max_acceleration", "mode", "shaper"] (a site lock) (read-only)
+    # parameters that refuse changes at run time, e.g. ["max_velocity", "max_acceleration", "mode", "shaper"] (a site lock); shaper also locks axis_shapers, tuning axis_tuning, and mode axes (read-only)
     locked_parameters: []
 
 plant:

@@ -190,15 +190,24 @@ def test_changes_that_weaken_the_command_path_are_logged_and_warned(ros, procs):
 
 @pytest.mark.ros
 def test_a_locked_limit_refuses_remote_changes(ros, procs):
-    """locked_parameters (a site lock): a remote change of a locked limit is refused."""
-    h = Harness(ros, procs, {'locked_parameters': ['max_velocity', 'mode']})
+    """locked_parameters (a site lock): a remote change of a locked limit is refused, and so is
+    one of a parameter that overrides a locked one per axis or takes axes out of it (a live
+    review: with shaper and mode locked, axis_shapers "linear.x=none,linear.y=none" and axes []
+    were accepted at speed and turned shaping off)."""
+    h = Harness(ros, procs, {'locked_parameters': ['max_velocity', 'mode', 'shaper']})
     client = AsyncParameterClient(ros.node, 'smoother')
     ros.spin_until(client.services_are_ready, 10.0, 'parameter services')
-    fut = client.set_parameters([Parameter('max_velocity', value=[5.0] * 6)])
+    for name, value, words in (('max_velocity', [5.0] * 6, 'locked (locked_parameters)'),
+                               ('axis_shapers', 'linear.x=none,linear.y=none', 'with shaper'),
+                               ('axes', [''], 'with mode')):
+        fut = client.set_parameters([Parameter(name, value=value)])
+        ros.spin_until(fut.done, 10.0, 'set_parameters')
+        result = fut.result().results[0]
+        assert not result.successful, name
+        assert words in result.reason, result.reason
+    fut = client.set_parameters([Parameter('damping_ratio', value=0.02)])  # not locked
     ros.spin_until(fut.done, 10.0, 'set_parameters')
-    result = fut.result().results[0]
-    assert not result.successful
-    assert 'locked' in result.reason
+    assert fut.result().results[0].successful
     assert h.proc.poll() is None
 
 

@@ -33,7 +33,8 @@ class NodeSettings:
                              'tracks', read_only=True)
     locked_parameters: tuple[str, ...] = param(
         (), 'parameters that refuse changes at run time, e.g. ["max_velocity", '
-        '"max_acceleration", "mode", "shaper"] (a site lock)', read_only=True)
+        '"max_acceleration", "mode", "shaper"] (a site lock); shaper also locks axis_shapers, '
+        'tuning axis_tuning, and mode axes', read_only=True)
 
     def __post_init__(self) -> None:
         try:
@@ -46,11 +47,22 @@ class NodeSettings:
         if bad:
             raise ConfigError(f'locked_parameters names unknown parameter(s) {", ".join(bad)}')
 
+    def lock_on(self, name: str) -> str | None:
+        """The locked parameter that refuses a change of ``name``: itself, or one that
+        ``LOCK_COVERS`` says it stands behind; None when it may change."""
+        return next((lock for lock in self.locked_parameters
+                     if name == lock or name in LOCK_COVERS.get(lock, ())), None)
+
     def feedback(self) -> dict[int, str]:
         """Position feedback: joint name per axis index."""
         return {AXES.index(axis): joint for axis, joint in entries_of(self.position_joints,
                                                                      'position_joints')}
 
+
+LOCK_COVERS: Final = {'shaper': ('axis_shapers',), 'tuning': ('axis_tuning',), 'mode': ('axes',)}
+"""A lock on a parameter also locks those that override it per axis or take axes out of it: with
+``shaper`` and ``mode`` locked, ``axis_shapers: "linear.x=none"`` and ``axes: []`` turned shaping
+off at speed (a live review, 2026-12-22)."""
 
 NODE_SPECS: Final = specs_of(NodeSettings)
 NODE_NAMES: Final = frozenset(s.name for s in NODE_SPECS)

@@ -262,9 +262,11 @@ class SmootherNode(LifecycleNode):
             if p.name not in _ENGINE and p.name not in NODE_NAMES:
                 return SetParametersResult(successful=False, reason=f'unknown parameter '
                                            f'{p.name!r} (not declared by the smoother)')
-            if p.name in self._settings.locked_parameters:
+            lock = self._settings.lock_on(p.name)
+            if lock is not None:
+                behind = '' if lock == p.name else f', with {lock}'
                 return SetParametersResult(successful=False, reason=f'{p.name} is locked '
-                                           '(locked_parameters) on this site')
+                                           f'(locked_parameters{behind}) on this site')
             changes[p.name] = plain(p.value)
         try:
             SmootherConfig.from_mapping(self._engine_values({**self._values, **changes}))
