@@ -128,8 +128,10 @@ def test_cable_length_topic_retunes(ros, procs):
 @pytest.mark.ros
 def test_cable_length_m_set_while_a_stream_is_live_says_it_has_no_effect(ros, procs):
     """With a live cable_length stream, setting cable_length_m changes nothing: the node logs a
-    WARN saying so and the diagnostics say so (WARN)."""
-    h = Harness(ros, procs, {'max_length_rate_mps': 100.0})
+    WARN saying so and the diagnostics say so (WARN).  Once the stream goes stale the fallback
+    stands in, not the parameter, and both say that (a live review: the line said the parameter
+    stood in then, and the diagnostics that the stale stream was live)."""
+    h = Harness(ros, procs, {'max_length_rate_mps': 100.0, 'length_timeout_s': 1.0})
     client = AsyncParameterClient(ros.node, 'smoother')
     ros.spin_until(lambda: client.services_are_ready(), 10.0, 'parameter services')
     ros.spin_until(lambda: h.tuned_to(4.0), 10.0, 'the measured length in force')
@@ -146,6 +148,12 @@ def test_cable_length_m_set_while_a_stream_is_live_says_it_has_no_effect(ros, pr
     assert h.tuned_to(4.0)  # still designed at the measured length
     ros.spin_until(lambda: 'has no effect while the cable_length stream is live'
                    in procs.log('smoother'), 5.0, 'the WARN line')
+    assert 'once the stream goes stale the robust fallback' in procs.log('smoother')
+
+    def stale():  # the stream stopped
+        return any(s.name.endswith(': engine') and 'the fallback stands in for the stale '
+                   'stream' in s.message for s in h.diag[-1].status)
+    ros.spin_until(stale, 10.0, 'the stale stream named in diagnostics')
 
 
 @pytest.mark.ros

@@ -66,10 +66,13 @@ def entries(status: EngineStatus, name: str, *, hardware_id: str = 'vib_smoother
         found.append((WARN, 'shaping off: mode bypass'))
     elif status.unshaped:
         found.append((WARN, f'shaping off: shaper none on {", ".join(status.unshaped)}'))
-    if any(a.fallback for a in status.axes):
+    stale = any(a.fallback for a in status.axes)
+    if stale:
         found.append((WARN, 'cable length stale: robust fallback design'))
-    if status.length_param_ignored:
-        found.append((WARN, 'cable_length_m ignored: a cable_length stream is live'))
+    if status.length_param_ignored:  # (said "a stream is live" while the fallback was in force)
+        found.append((WARN, 'cable_length_m ignored: ' + (
+            'the fallback stands in for the stale stream' if stale
+            else 'a cable_length stream is live')))
     for a in status.axes:
         if a.holding:
             found.append((WARN, f'soft limit holds {a.axis}'))

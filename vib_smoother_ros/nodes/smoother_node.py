@@ -283,8 +283,9 @@ class SmootherNode(LifecycleNode):
                 and self._driver.engine.length_live):
             self.get_logger().warning(
                 f'cable_length_m = {new.cable_length_m:g} has no effect while the cable_length '
-                'stream is live (the measured length is used; the parameter stands in only '
-                'before the first measurement and after the stream goes stale)')
+                'stream is live (the measured length is used, and once the stream goes stale '
+                'the robust fallback at max_length_m; the parameter stands in only before the '
+                'first measurement)')
         self._config = new
         if self._driver is not None:
             self._driver.reconfigure(self._now_ns(), new)
