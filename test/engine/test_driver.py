@@ -419,6 +419,11 @@ def test_a_configuration_weaker_than_configured_is_warn_while_it_lasts():
         'min_length_m: 0.5 -> 0.05 (shorter cable readings are believed)',
         'max_length_m: 60.0 -> 500.0 (longer cable readings are believed)']
     assert weakenings(limited, limited.replace(min_length_m=1.0, max_length_m=30.0)) == []
+    # a live review: a longer drive watchdog (gaps caught up instead of restarted from zero) and
+    # a larger vtol went unsaid
+    assert weakenings(limited, limited.replace(drive_timeout_s=30.0, vtol=0.5)) == [
+        'drive_timeout_s: 1.0 -> 30.0 (longer gaps are caught up as if the drive still held its '
+        'command)', 'vtol: 0.05 -> 0.5 (more residual swing tolerated by the designs that take it)']
 
 
 NO_IMPORT_IN_A_TICK = '''

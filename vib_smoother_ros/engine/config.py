@@ -391,8 +391,9 @@ def weakenings(old: SmootherConfig, new: SmootherConfig) -> list[str]:
 def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
     """(parameter, why) for each way ``new`` weakens the command path against ``old``:
     shaping switched off (bypass, shaper none, an axis no longer shaped), limits raised, a
-    longer command timeout or length timeout, the distance correction off, soft limits widened
-    or removed, a smaller soft-limit margin, a wider window of plausible cable lengths."""
+    longer command, drive or length timeout, a larger vtol, the distance correction off, soft
+    limits widened or removed, a smaller soft-limit margin, a wider window of plausible cable
+    lengths.  (A change of tuning is not judged: the engine cannot tell a mistuning.)"""
     out = []
 
     def line(name: str, why: str) -> None:
@@ -416,6 +417,10 @@ def weakened(old: SmootherConfig, new: SmootherConfig) -> list[tuple[str, str]]:
             line(name, 'raised on ' + ', '.join(raised))
     if new.command_timeout_s > old.command_timeout_s:
         line('command_timeout_s', 'a lost operator is noticed later')
+    if new.drive_timeout_s > old.drive_timeout_s:
+        line('drive_timeout_s', 'longer gaps are caught up as if the drive still held its command')
+    if new.vtol > old.vtol:
+        line('vtol', 'more residual swing tolerated by the designs that take it')
     if ((new.length_timeout_s == 0.0) != (old.length_timeout_s == 0.0) and (
             new.length_timeout_s == 0.0)) or (old.length_timeout_s > 0.0
                                              and new.length_timeout_s > old.length_timeout_s):
