@@ -760,3 +760,53 @@ def test_a_kernel_that_would_carry_the_stop_past_a_soft_limit_takes_over_at_rest
     assert peak <= 10.0 - 0.05 + 1e-9
     assert eng.idle
     assert eng.status().axes[0].delay_s == pytest.approx(delay_s, abs=0.01)  # in force at rest
+
+
+def test_a_much_shorter_kernel_whose_stop_would_come_back_past_a_soft_limit_waits():
+    """A reviewer's seeded search (seed 5084, 125 Hz): the stale-length fallback (a two-piece at
+    35 m, 11.9 s of delay) in force at 2.5 m/s, one fresh length of 14.9 m brought a kernel of a
+    tenth of that delay, whose stop lay 26 m back, behind the axis; after a lowered speed limit
+    and a reversal the axis passed the lower soft limit by 3.10 m.  A kernel that would move the
+    stop past a soft limit waits, whichever way it moves it: 0.40 m is left (the reversal under
+    the long kernel's increments still arriving; not closed)."""
+    rate, n = 125.0, 3007
+    period = round(1e9 / rate)
+    vmax, amax = 2.9952112901408534, 1.2972236071440197
+    eng = CommandSmoother(SmootherConfig.from_mapping({
+        'rate_hz': rate, 'axes': ('linear.x',), 'shaper': 'mzv',
+        'cable_length_m': 14.041785705496068, 'min_length_m': 0.8, 'max_length_m': 35.0,
+        'max_length_rate_mps': 2.0, 'length_timeout_s': 2.0, 'max_velocity': (vmax,) * 6,
+        'max_acceleration': (amax,) * 6, 'command_timeout_s': 0.5,
+        'synchronize_axes': False, 'soft_limit_margin': 0.2,
+        'soft_limits': 'linear.x=-3.099:14.448'}))
+    levers = {776: (vmax, 0.0), 1434: (3.7917875190019683, -0.4553665472399218),
+              1444: (1.082975820643329, -1.5534489051615208), 1570: (-1.002543883625724, 0.0),
+              1917: (1.2149030994086594, -0.48300221385900105), 2480: (vmax, 0.0)}
+    silences = {1926: 2.0967569011474536, 2460: 2.6685620759102506, 2477: 3.9767126561737567}
+    lever, silent_until, x, lowest = [0.0] * 6, -1, [0.0] * 3, 0.0
+    for k in range(n + int(150 * rate)):
+        t = k * period
+        if k == n:
+            lever, silent_until = [0.0] * 6, 10 ** 12  # the operator falls silent
+        if k in levers:
+            lever = [levers[k][0], levers[k][1], 0.0, 0.0, 0.0, 0.0]
+        if k in silences:
+            silent_until = k + int(silences[k] * rate)
+        if k in (375, 1436):
+            eng.set_length(t, {375: 1.782388516285029, 1436: 14.891242420051169}[k])
+        if k == 1528:
+            eng.reconfigure(eng.config.replace(max_velocity=(1.797126774084512,) * 6))
+        if k == 2746:
+            eng.move_by(2, -3.4684983187819673)
+        for i in range(3):
+            eng.set_position(t, i, x[i])
+        if k >= silent_until:
+            eng.set_command(t, lever)
+        out = eng.tick(t)
+        for i in range(3):
+            x[i] += out[i] / rate
+        lowest = min(lowest, x[0])
+        if k > n and eng.idle:
+            break
+    assert eng.idle
+    assert -3.099 - lowest < 0.45  # past the limit (3.10 m before)

@@ -511,13 +511,14 @@ class CommandSmoother:
             # course, which the stop predicted.)
             kernel = ax.kernel
         elif (kernel is not None and kernel is not ax.kernel and not warp and limits is not None
-              and not math.isnan(ax.offset) and ax.w != 0.0 and kernel.delay_s > ax.delay
-              and self._past_limit(limits, self._stop_position(ax)
-                                   + (kernel.delay_s - ax.delay) * ax.w, ax.w) > 0.0):
-            # a kernel that would carry the stop past a soft limit (its longer delay x the speed:
-            # a longer cable or shaper, shaping switched on) takes over at rest, or once its
-            # stop fits: taking over at speed, it carried the axis up to 5 m past the limit
-            # before the correction brought it back
+              and not math.isnan(ax.offset) and ax.w != 0.0 and kernel.delay_s != ax.delay
+              and self._past_limit(limits, self._stop_position(ax) + (
+                  moved := (kernel.delay_s - ax.delay) * ax.w), moved) > 0.0):
+            # a kernel that would move the stop past a soft limit (its change of delay x the
+            # speed: a longer cable or shaper, shaping switched on; or a much shorter one, whose
+            # stop comes back behind the axis) takes over at rest, or once its stop fits: taking
+            # over at speed, it carried the axis up to 5 m past the limit before the correction
+            # brought it back
             kernel = ax.kernel
         if ax.c != 0.0 and stopping and not ax.move_end:
             # a lost operator or a halt forgives the debt, and the correction paying it goes
