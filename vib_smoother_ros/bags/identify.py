@@ -265,10 +265,7 @@ class _JointReader:
         start = 12  # after the encapsulation and the stamp: the frame id, names, positions
         if self.offset > 0 and data[start:start + len(self.prefix)] == self.prefix:
             value = float(struct.unpack_from('<d', data, self.offset)[0])
-            if self.cross_offset > 0:
-                self.sig.cross.append(float(struct.unpack_from('<d', data, self.cross_offset)[0]))
-            elif self.sig.angle == 'angle':
-                self.sig.cross.append(math.nan)
+            self._read_cross(data)
             return value
         _, names, pos, _ = codec.read_joint_state(data)
         index = self._index(names)
@@ -283,9 +280,14 @@ class _JointReader:
         end = codec.joint_state_positions_offset(data)
         self.prefix, self.offset = data[start:end], end + 8 * index
         self.cross_offset = end + 8 * cross_index if cross_index < len(pos) else -1
-        if self.sig.angle == 'angle':
-            self.sig.cross.append(float(pos[cross_index]) if self.cross_offset > 0 else math.nan)
+        self._read_cross(data)
         return float(pos[index])
+
+    def _read_cross(self, data: bytes) -> None:
+        """For a pendulum angle, the other plane's into ``sig.cross`` (NaN without one)."""
+        if self.sig.angle == 'angle':
+            self.sig.cross.append(float(struct.unpack_from('<d', data, self.cross_offset)[0])
+                                  if self.cross_offset > 0 else math.nan)
 
     def _index(self, names: list[str]) -> int:
         choices = (self.joint,) if self.joint else DEFAULT_JOINTS.get(self.axis, ())

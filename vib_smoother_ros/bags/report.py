@@ -87,6 +87,11 @@ class Run:
     plot_swing: _Series | None = None
     plot_cable: _Series | None = None
 
+    @property
+    def label(self) -> str:
+        """The run's name in a plot: its prefix, or 'smoothed' for an offline replay's."""
+        return self.prefix or 'smoothed'
+
 
 @dataclass(slots=True)
 class Report:
@@ -309,7 +314,7 @@ def _move_lines(rep: Report) -> list[str]:
             settled = ('cut short (moving when the next began)' if m['cut_short'] else
                        f'residual {_fmt(m["residual_swing_rad"], ".3g")} {r.swing_unit}, '
                        f'delay {_fmt(m["delay_s"], ".1f")} s')
-            lines.append(f'{r.prefix or "smoothed"} move {k + 1} (from {m["start_s"]:.1f} s): '
+            lines.append(f'{r.label} move {k + 1} (from {m["start_s"]:.1f} s): '
                          f'{settled}, peak {m["peak_swing_rad"]:.3g} {r.swing_unit}, '
                          f'coast {m["stop_distance_m"]:.2f} {axis_unit(m["main_axis"])}')
     return lines
@@ -342,7 +347,7 @@ def plot_report(rep: Report, path: str | Path) -> None:
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
     for j, r in enumerate(rep.runs):
         c = colors[j % len(colors)]
-        label = r.prefix or 'smoothed'
+        label = r.label
         for i, ser in r.plot_cmd.items():
             t, lo, hi = ser.arrays()
             ax_cmd.fill_between(t, lo, hi, color=c, alpha=0.8, lw=1.2, ls=styles[i], step='mid',

@@ -312,8 +312,7 @@ class CommandSmoother:
         ax.pipelines.clear()
         ax.kernel = None
         ax.delay = 0.0
-        ax.u = ax.c = ax.w = ax.y = ax.out = ax.err = ax.shift = ax.stop = ax.hold = 0.0
-        ax.waived = 0.0
+        ax.u = ax.c = ax.w = ax.y = ax.out = ax.err = ax.shift = ax.stop = ax.hold = ax.waived = 0.0
         self._cancel_move(ax)
 
     def restart_from_zero(self) -> None:
@@ -510,10 +509,9 @@ class CommandSmoother:
             # new kernel takes over at rest.  (The look-ahead's kernel follows the hoist's
             # course, which the stop predicted.)
             kernel = ax.kernel
-        elif (kernel is not None and kernel is not ax.kernel and not warp and limits is not None
-              and not math.isnan(ax.offset) and ax.w != 0.0 and kernel.delay_s != ax.delay
-              and self._past_limit(limits, self._stop_position(ax) + (
-                  moved := (kernel.delay_s - ax.delay) * ax.w), moved) > 0.0):
+        elif (kernel is not None and kernel is not ax.kernel and not warp
+              and self._part_past_limit(ax, limits, moved := (kernel.delay_s - ax.delay) * ax.w,
+                                        moved)):
             # a kernel that would move the stop past a soft limit (its change of delay x the
             # speed: a longer cable or shaper, shaping switched on; or a much shorter one, whose
             # stop comes back behind the axis) takes over at rest, or once its stop fits: taking
